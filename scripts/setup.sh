@@ -8,6 +8,7 @@ packages=(
   libassimp-dev libceres-dev libtbb-dev libmuparser-dev libyaml-cpp-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev librandom123-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libbz2-dev liblz4-dev
 )
 
 missing=()
