@@ -32,7 +32,7 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   grow(human_cores, 5 * nh * B);
   grow(link_min, static_cast<std::size_t>(std::max(frame.links, 1)) * B);
   grow(normals, 3 * B);
-  grow(words, 4 * ((nq + 3) / 4) * B);
+  grow(words, static_cast<std::size_t>(slotWordsSize(static_cast<int>(nq), kBlockTrials)));
   grow(outside, B);
   grow(keypoint_ready, frame.keypoints.size());
   grow(robot_ready, nr);

@@ -17,6 +17,7 @@
 #include "sepmon/monitor/pmu_fcl.hpp"
 #include "sepmon/monitor/pmu_frame.hpp"
 #include "sepmon/monitor/pmu_guf.hpp"
+#include "sepmon/monitor/pmu_sampler.hpp"
 #include "sepmon/monitor/pmu_statistics.hpp"
 
 namespace sepmon::monitor {
@@ -39,6 +40,8 @@ PmuEngineKind pmuEngineFromString(const std::string& name) {
 
 void PmuOptions::validate() const {
   if (trials < 2) throw std::invalid_argument("PMU option 'trials' must be >= 2");
+  if (static_cast<unsigned long long>(trials) > pmu::kMaxTrials)
+    throw std::invalid_argument("PMU option 'trials' must be <= 2^40 (the counter layout)");
   if (!(coverage > 0.0 && coverage < 1.0))
     throw std::invalid_argument("PMU option 'coverage' must be in (0, 1)");
   if (!(prune_sigma > 0.0) || !std::isfinite(prune_sigma))

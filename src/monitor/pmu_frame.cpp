@@ -73,6 +73,10 @@ PmuFrameBuilder::PmuFrameBuilder(const geometry::RobotModel& model)
       state_plus_(model),
       state_minus_(model),
       q_step_(model.nq()) {
+  if (model.nq() > kMaxSlotNormals)
+    throw std::invalid_argument("PMU: at most " + std::to_string(kMaxSlotNormals) +
+                                " joints are supported (the robot has " +
+                                std::to_string(model.nq()) + ")");
   for (int l : links_) {
     const geometry::Link& link = model.links()[static_cast<std::size_t>(l)];
     if (link.bounding_capsules.empty())

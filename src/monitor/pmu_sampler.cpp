@@ -1,8 +1,6 @@
-// Batched standard normals, bit-identical to RandomStream::normal(). RandomStream refills four
-// 64-bit Philox words at a time from counter (c, block, 0, 0) and turns one word into a normal
-// on the ziggurat's fast path (≈ 99 % of draws); here the words of a whole block of trials are
-// made in one loop and the fast path runs as a vectorisable loop over the trials. A trial whose
-// draws leave the fast path anywhere is redrawn by RandomStream itself.
+// Batched standard normals: the Philox4x32 words of a block of trials in SIMD lanes
+// (pmu_philox), the ziggurat's fast path as a vectorised loop, and the rare normal that
+// leaves it finished on its own redraw counters by the scalar code the reference uses.
 #include "sepmon/monitor/pmu_sampler.hpp"
 
 #include <Random123/philox.h>
@@ -12,41 +10,115 @@
 #include <cstring>
 #include <limits>
 
+#include "sepmon/monitor/pmu_philox.hpp"
+#include "sepmon/uncertainty/random_stream.hpp"
+
 namespace sepmon::monitor::pmu {
 namespace {
 
-// Exact conversion of a 53-bit integer to double with integer and double operations only
-// (vectorises without AVX-512DQ's vcvtuqq2pd): two 32-bit halves through the 2^52 trick.
-inline double exactToDouble53(std::uint64_t m) {
-  constexpr std::uint64_t kMagic = 0x4330000000000000ULL;  // the bits of 2^52
-  const std::uint64_t hi_bits = (m >> 32) | kMagic;
-  const std::uint64_t lo_bits = (m & 0xffffffffULL) | kMagic;
-  double hi;
-  double lo;
-  std::memcpy(&hi, &hi_bits, sizeof hi);
-  std::memcpy(&lo, &lo_bits, sizeof lo);
-  return (hi - 0x1.0p52) * 0x1.0p32 + (lo - 0x1.0p52);
+constexpr int kNormalsPerCall = 3;
+constexpr int kPrimaryCalls = 256;  // sub < 256: primary calls; 256·(j + 1) + k: redraws
+
+PhiloxKey keyOf(std::uint64_t seed) {
+  return {static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)};
 }
 
-// out[i] = the fast-path normal of words[i], or NaN where the fast path rejects (the caller
-// redraws those trials). Same operations as RandomStream::normal(): u = 2·toOpenUnit(w) − 1,
-// layer = w & 0x7F, accept |u| < ratio[layer], z = u·x[layer].
+std::uint32_t c1High(std::uint32_t sub) { return sub << 16; }
+
+// The first attempt of normal p (0 … 2) of a call: u = 2·(m + ½)·2⁻³⁵ − 1 from the 35-bit
+// m = word_p·8 + (3 bits of word 3), exact in double and symmetric about 0; the layer from 7
+// further bits of word 3. Integer and double operations only (the 2^52 trick converts m), so
+// the loop below vectorises without AVX-512DQ.
+struct Attempt {
+  double u;
+  int layer;
+};
+
+inline double uniformPlusMinus35(std::uint64_t word_p, std::uint64_t extra) {
+  constexpr std::uint64_t kMagic = 0x4330000000000000ULL;  // the bits of 2^52
+  const std::uint64_t bits = ((word_p << 3) | (extra >> 7)) | kMagic;
+  double m;
+  std::memcpy(&m, &bits, sizeof m);
+  return ((m - 0x1.0p52) + 0.5) * 0x1.0p-34 - 1.0;
+}
+
+inline std::uint64_t extraBits(std::uint64_t word3, int p) { return (word3 >> (10 * p)) & 0x3FF; }
+
+inline Attempt firstAttempt(std::uint64_t word_p, std::uint64_t word3, int p) {
+  const std::uint64_t extra = extraBits(word3, p);
+  return {uniformPlusMinus35(word_p, extra), static_cast<int>(extra & 0x7F)};
+}
+
+// out[i] = the fast-path normal of lane i, or NaN where the fast path rejects.
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void fastPathNormals(
-    const std::uint64_t* __restrict words, int count, const double* __restrict layer_x,
-    const double* __restrict layer_ratio, double* __restrict out) {
+    const std::uint64_t* __restrict word_p, const std::uint64_t* __restrict word3, int p, int count,
+    const double* __restrict layer_x, const double* __restrict layer_ratio,
+    double* __restrict out) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < count; ++i) {
-    const std::uint64_t w = words[i];
-    const double u = 2.0 * ((exactToDouble53(w >> 11) + 0.5) * 0x1.0p-53) - 1.0;
-    const std::uint64_t layer = w & 0x7F;
+    const std::uint64_t extra = extraBits(word3[i], p);
+    const double u = uniformPlusMinus35(word_p[i], extra);
+    const std::uint64_t layer = extra & 0x7F;
     // Unconditional loads and a select: no control flow, so the loop vectorises (gathers).
     const double z = u * layer_x[layer];
-    const bool accept = std::fabs(u) < layer_ratio[layer];
-    out[i] = accept ? z : nan;
+    out[i] = std::fabs(u) < layer_ratio[layer] ? z : nan;
   }
 }
 
+// Normal j's redraw counters as a Source of zigguratNormal: 64-bit words from consecutive
+// pairs of 32-bit Philox words.
+class RedrawSource {
+ public:
+  RedrawSource(std::uint64_t seed, std::uint64_t stream, std::uint64_t n, int j)
+      : key_{{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)}},
+        counter_{{static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(n >> 32),
+                  static_cast<std::uint32_t>(stream), static_cast<std::uint32_t>(stream >> 32)}},
+        sub_(static_cast<std::uint32_t>(kPrimaryCalls * (j + 1))),
+        end_(sub_ + kPrimaryCalls) {}
+
+  std::uint64_t bits() noexcept {
+    if (next_ == 4) refill();
+    const std::uint64_t hi = block_.v[next_];
+    const std::uint64_t lo = block_.v[next_ + 1];
+    next_ += 2;
+    return (hi << 32) | lo;
+  }
+  double uniform() noexcept { return uncertainty::detail::toOpenUnit(bits()); }
+
+ private:
+  void refill() noexcept {
+    // 256 calls = 512 words: more would need ≥ 170 rejected attempts in a row (p < 1e-300).
+    assert(sub_ < end_);
+    r123::Philox4x32::ctr_type c = counter_;
+    c.v[1] |= c1High(sub_++);
+    block_ = r123::Philox4x32()(c, key_);
+    next_ = 0;
+  }
+
+  r123::Philox4x32::key_type key_;
+  r123::Philox4x32::ctr_type counter_;
+  r123::Philox4x32::ctr_type block_{};
+  std::uint32_t sub_;
+  std::uint32_t end_;
+  int next_ = 4;
+};
+
+double finishNormal(Attempt first, std::uint64_t seed, std::uint64_t stream, std::uint64_t n,
+                    int j) {
+  RedrawSource source(seed, stream, n, j);
+  return uncertainty::detail::zigguratNormal(uncertainty::detail::normalZiggurat(), first.u,
+                                             first.layer, source);
+}
+
+int paddedCount(int count) {
+  return (count + kPhiloxLanePad - 1) / kPhiloxLanePad * kPhiloxLanePad;
+}
+
 }  // namespace
+
+int slotWordsSize(int n, int count) {
+  return 4 * ((n + kNormalsPerCall - 1) / kNormalsPerCall) * paddedCount(count);
+}
 
 double normalDrawBound() {
   constexpr double r = uncertainty::detail::NormalZiggurat::kTailStart;
@@ -54,43 +126,50 @@ double normalDrawBound() {
   return (r + 54.0 * std::log(2.0) / r) * (1.0 + 1e-12);
 }
 
+double slotNormal(std::uint64_t seed, std::uint64_t stream, std::uint64_t trial, int slot, int j) {
+  assert(j >= 0 && j < kMaxSlotNormals && trial < kMaxTrials);
+  const std::uint64_t n = slotCounter(trial, slot);
+  const int call = j / kNormalsPerCall;
+  const int p = j % kNormalsPerCall;
+  const PhiloxKey key = keyOf(seed);
+  const r123::Philox4x32::ctr_type c = {
+      {static_cast<std::uint32_t>(n),
+       static_cast<std::uint32_t>(n >> 32) | c1High(static_cast<std::uint32_t>(call)),
+       static_cast<std::uint32_t>(stream), static_cast<std::uint32_t>(stream >> 32)}};
+  const r123::Philox4x32::ctr_type w = r123::Philox4x32()(c, {{key.k0, key.k1}});
+  return finishNormal(firstAttempt(w.v[p], w.v[3], p), seed, stream, n, j);
+}
+
 void drawSlotNormals(std::uint64_t seed, std::uint64_t stream, int slot, int n, std::uint64_t t0,
                      int count, double* out, int ld, std::uint64_t* words) {
-  assert(n >= 0 && count >= 0 && ld >= count && slot >= 0 && slot < kSlotsPerTrial);
+  assert(n >= 0 && n <= kMaxSlotNormals && count >= 0 && ld >= count && slot >= 0 &&
+         slot < kSlotsPerTrial && t0 + static_cast<std::uint64_t>(count) <= kMaxTrials);
   if (n == 0 || count == 0) return;
-  const int blocks = (n + 3) / 4;
-  const r123::Philox4x64 philox;
-  const r123::Philox4x64::key_type key = {{seed, stream}};
-  const auto m = static_cast<std::size_t>(count);
-  // Word k of block b of trial i goes to words[(4b + k)·count + i]. One loop per block keeps
-  // the Philox state in registers (a loop over the blocks inside spills it).
-  for (int b = 0; b < blocks; ++b) {
-    std::uint64_t* w0 = words + static_cast<std::size_t>(4 * b) * m;
-    std::uint64_t* w1 = w0 + m;
-    std::uint64_t* w2 = w1 + m;
-    std::uint64_t* w3 = w2 + m;
-    for (int i = 0; i < count; ++i) {
-      const r123::Philox4x64::ctr_type ctr = {
-          {slotCounter(t0 + static_cast<std::uint64_t>(i), slot), static_cast<std::uint64_t>(b), 0,
-           0}};
-      const r123::Philox4x64::ctr_type w = philox(ctr, key);
-      w0[i] = w.v[0];
-      w1[i] = w.v[1];
-      w2[i] = w.v[2];
-      w3[i] = w.v[3];
-    }
-  }
+  const int calls = (n + kNormalsPerCall - 1) / kNormalsPerCall;
+  const int padded = paddedCount(count);
+  const auto pad = static_cast<std::size_t>(padded);
+  const PhiloxKey key = keyOf(seed);
+  const std::uint64_t n0 = slotCounter(t0, slot);
+  const auto s_lo = static_cast<std::uint32_t>(stream);
+  const auto s_hi = static_cast<std::uint32_t>(stream >> 32);
+  // Word k of call c of trial i goes to words[(4c + k)·padded + i].
+  for (int c = 0; c < calls; ++c)
+    philox4x32Lanes(key, n0, kSlotsPerTrial, c1High(static_cast<std::uint32_t>(c)), s_lo, s_hi,
+                    count, words + 4 * static_cast<std::size_t>(c) * pad, padded);
   const uncertainty::detail::NormalZiggurat& zig = uncertainty::detail::normalZiggurat();
-  for (int j = 0; j < n; ++j)
-    fastPathNormals(words + static_cast<std::size_t>(j) * count, count, zig.x, zig.ratio,
-                    out + static_cast<std::size_t>(j) * ld);
-  for (int i = 0; i < count; ++i) {
-    bool redraw = false;
-    for (int j = 0; j < n; ++j) redraw |= std::isnan(out[static_cast<std::size_t>(j) * ld + i]);
-    if (!redraw) continue;
-    uncertainty::RandomStream rng(seed, stream,
-                                  slotCounter(t0 + static_cast<std::uint64_t>(i), slot));
-    for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j) * ld + i] = rng.normal();
+  for (int j = 0; j < n; ++j) {
+    const std::uint64_t* w = words + 4 * static_cast<std::size_t>(j / kNormalsPerCall) * pad;
+    const int p = j % kNormalsPerCall;
+    double* o = out + static_cast<std::size_t>(j) * ld;
+    fastPathNormals(w + static_cast<std::size_t>(p) * pad, w + 3 * pad, p, count, zig.x, zig.ratio,
+                    o);
+    for (int i = 0; i < count; ++i) {
+      if (!std::isnan(o[i])) continue;
+      const std::uint64_t wp = w[static_cast<std::size_t>(p) * pad + static_cast<std::size_t>(i)];
+      const std::uint64_t w3 = w[3 * pad + static_cast<std::size_t>(i)];
+      o[i] = finishNormal(firstAttempt(wp, w3, p), seed, stream,
+                          n0 + static_cast<std::uint64_t>(kSlotsPerTrial) * i, j);
+    }
   }
 }
 

@@ -20,6 +20,39 @@ struct NormalZiggurat {
   double ratio[kLayers];  // x[i + 1] / x[i]: inside this fraction a draw is surely under f
 };
 const NormalZiggurat& normalZiggurat();
+
+/// Uniform on (0, 1) from the top 53 bits of a word, centred in its cell (never 0 or 1).
+inline double toOpenUnit(std::uint64_t word) noexcept {
+  return (static_cast<double>(word >> 11) + 0.5) * 0x1.0p-53;
+}
+
+/// The ziggurat from a first attempt: `u` uniform on (−1, 1) and `layer` uniform on 0 … 127,
+/// independent. Rejected attempts continue with 64-bit words of `source` (u from the top 53
+/// bits, the layer from the low 7) and its uniforms; the base layer's tail (beyond r) by
+/// Marsaglia's exponential proposal. Source: bits() → 64 random bits, uniform() → (0, 1).
+template <class Source>
+double zigguratNormal(const NormalZiggurat& z, double u, int layer, Source& source) noexcept {
+  for (;;) {
+    if (std::fabs(u) < z.ratio[layer]) return u * z.x[layer];
+    if (layer == 0) {
+      constexpr double r = NormalZiggurat::kTailStart;
+      double x;
+      double y;
+      do {
+        x = -std::log(source.uniform()) / r;
+        y = -std::log(source.uniform());
+      } while (2.0 * y < x * x);
+      return u < 0.0 ? -(r + x) : r + x;
+    }
+    const double x = u * z.x[layer];
+    const double f_outer = std::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
+    const double f_inner = std::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
+    if (f_inner + source.uniform() * (f_outer - f_inner) < 1.0) return x;
+    const std::uint64_t word = source.bits();
+    u = 2.0 * toOpenUnit(word) - 1.0;       // top 53 bits
+    layer = static_cast<int>(word & 0x7F);  // low 7 bits: independent of u
+  }
+}
 }  // namespace detail
 
 /// Random draws of one Monte Carlo trial: construct it from (seed, stream, trial) and draw.
@@ -45,38 +78,15 @@ class RandomStream {
 
   /// Standard normal N(0, 1), exact ziggurat method (≈ 99 % of draws take one 64-bit word).
   double normal() noexcept {
-    const detail::NormalZiggurat& z = *zig_;
-    for (;;) {
-      const std::uint64_t word = bits();
-      const double u = 2.0 * toOpenUnit(word) - 1.0;    // top 53 bits
-      const int layer = static_cast<int>(word & 0x7F);  // low 7 bits: independent of u
-      if (std::fabs(u) < z.ratio[layer]) return u * z.x[layer];
-      if (layer == 0) return tail(u < 0.0);
-      const double x = u * z.x[layer];
-      const double f_outer = std::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
-      const double f_inner = std::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
-      if (f_inner + uniform() * (f_outer - f_inner) < 1.0) return x;
-    }
+    const std::uint64_t word = bits();
+    return detail::zigguratNormal(*zig_, 2.0 * detail::toOpenUnit(word) - 1.0,
+                                  static_cast<int>(word & 0x7F), *this);
   }
 
   std::uint64_t trial() const noexcept { return counter_.v[0]; }
 
  private:
-  static double toOpenUnit(std::uint64_t word) noexcept {
-    return (static_cast<double>(word >> 11) + 0.5) * 0x1.0p-53;
-  }
-
-  // Normal tail beyond r (Marsaglia 1964): exponential proposal, accepted with exp(-x²/2) ratio.
-  double tail(bool negative) noexcept {
-    constexpr double r = detail::NormalZiggurat::kTailStart;
-    double x;
-    double y;
-    do {
-      x = -std::log(uniform()) / r;
-      y = -std::log(uniform());
-    } while (2.0 * y < x * x);
-    return negative ? -(r + x) : r + x;
-  }
+  static double toOpenUnit(std::uint64_t word) noexcept { return detail::toOpenUnit(word); }
 
   void refill() noexcept {
     block_ = r123::Philox4x64()(counter_, key_);

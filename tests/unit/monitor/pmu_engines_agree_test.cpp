@@ -8,7 +8,6 @@
 #include "pmu_test_support.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
 #include "sepmon/monitor/pmu_sampler.hpp"
-#include "sepmon/uncertainty/random_stream.hpp"
 #include "sepmon/uncertainty/sample_statistics.hpp"
 
 namespace sepmon::monitor {
@@ -214,9 +213,9 @@ TEST(PmuEnginesAgreeTest, LinearisedRobotDiffersFromPerTrialKinematicsAtSecondOr
     options.robot = RobotPerturbation::kExactFk;
     const EngineRun exact = run(arm, options, in);
     for (std::size_t t = 0; t < linear.global.size(); ++t) {
-      uncertainty::RandomStream rng(options.seed, 5, pmu::slotCounter(t, pmu::kJointSlot));
       double l1 = 0.0;
-      for (int j = 0; j < 3; ++j) l1 += std::fabs(sigmas[s] * rng.normal());
+      for (int j = 0; j < 3; ++j)
+        l1 += std::fabs(sigmas[s] * pmu::slotNormal(options.seed, 5, t, pmu::kJointSlot, j));
       const double diff = std::fabs(linear.global[t] - exact.global[t]);
       ASSERT_LE(diff, 0.5 * R * l1 * l1 + 1e-9) << "trial " << t;
       rms[s] += diff * diff;
