@@ -3,15 +3,19 @@
 // item's fault (the file, frame and field named) instead of an exception.
 #include "sepmon/io/recording.hpp"
 #include "sepmon/monitor/frame_input.hpp"
+#include "sepmon/monitor/frame_source.hpp"
 
 namespace sepmon::monitor {
 
-class RecordingSource {
+class RecordingSource : public FrameSource {
  public:
   RecordingSource(const io::Recording& recording, perception::OpenPoseReaderConfig openpose);
-  std::size_t size() const { return recording_.numFrames(); }
+  const io::Rig& rig() const override { return recording_.rig(); }
+  std::size_t size() const override { return recording_.numFrames(); }
+  long frameNumber(std::size_t i) const override { return recording_.frames().at(i).frame; }
+  double frameTime(std::size_t i) const override { return recording_.frames().at(i).t; }
   /// Row i of frames.csv into `out` (reusing its buffers).
-  void read(std::size_t i, FrameInput& out) const;
+  void read(std::size_t i, FrameInput& out) const override;
 
  private:
   const io::Recording& recording_;
