@@ -183,7 +183,7 @@ int runKeypoints(const KeypointsArgs& args) {
     const Clock::time_point t1 = Clock::now();
     int candidates = 0;
     try {
-      candidates = observer.observe(input, person, faults);
+      candidates = observer.observe(input, person, faults, &conservation);
     } catch (const std::exception& e) {
       faults.push_back(std::string("keypoints: ") + e.what());
       person.reset(skeleton.model(), skeleton.numKeypoints());
@@ -203,6 +203,9 @@ int runKeypoints(const KeypointsArgs& args) {
                    {"reason", person.selection_reason}};
     j["candidates"] = candidates;
     j["keypoints_valid"] = person.numValid();
+    const perception::RayConstraintCounts& bones = observer.rayConstraintCounts();
+    j["bone_check"] = {
+        {"checked", bones.checked}, {"moved", bones.moved}, {"rejected", bones.rejected}};
     j["keypoints"] = keypointsJson(skeleton, person, typeB);
     j["type_b"] = {{"reliable", typeB.reliable},
                    {"frames", typeB.frames},

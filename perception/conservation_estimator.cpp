@@ -284,6 +284,7 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     PairState& s = state_[i];
     const auto a = static_cast<std::size_t>(p.a), b = static_cast<std::size_t>(p.b);
     if (!obs.valid[a] || !obs.valid[b]) continue;
+    if (((obs.anchors[a] >> b) & 1U) != 0 || ((obs.anchors[b] >> a) & 1U) != 0) continue;
     const double L = (obs.p_world[a] - obs.p_world[b]).norm();
     if (!std::isfinite(L)) continue;
     s.remember(L, static_cast<std::size_t>(config_.jump_frames));
@@ -446,6 +447,15 @@ Mat3 ConservationEstimator::typeBCovariance(int k) const {
   }
   const double s = window_.sigma_m[static_cast<std::size_t>(k)];
   return s * s * Mat3::Identity();
+}
+
+void ConservationEstimator::knownLengths(std::vector<KnownLength>& out, double min_sigma_m) const {
+  out.clear();
+  for (const SegmentUncertainty& u : window_.pairs) {
+    if (!u.reliable || u.jump || u.pair < 0) continue;
+    const LengthPair& p = pairs_[static_cast<std::size_t>(u.pair)];
+    out.push_back({p.a, p.b, u.mean_length_m, std::max(u.u_m, min_sigma_m)});
+  }
 }
 
 }  // namespace sepmon::perception

@@ -20,6 +20,8 @@ const char* toString(KeypointSource source) {
       return "openpose3d";
     case KeypointSource::kFitted:
       return "fitted";
+    case KeypointSource::kConstrained:
+      return "constrained";
   }
   return "none";
 }
@@ -35,6 +37,7 @@ void HumanObservation::reset(geometry::PoseModel pose_model, int num_keypoints) 
   confidence.assign(n, 0.0);
   source.assign(n, KeypointSource::kNone);
   views.assign(n, 0);
+  anchors.assign(n, 0);
   person_index = -1;
   person_per_camera.clear();
   selection_reason.clear();
@@ -54,6 +57,19 @@ void HumanObservation::set(int k, const Vec3& p, const Mat3& covariance, double 
   confidence[i] = conf;
   source[i] = src;
   views[i] = num_views;
+  anchors[i] = 0;
+}
+
+void HumanObservation::clear(int k) {
+  assert(k >= 0 && k < numKeypoints());
+  const auto i = static_cast<std::size_t>(k);
+  p_world[i] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  cov[i] = Mat3::Zero();
+  valid[i] = false;
+  confidence[i] = 0.0;
+  source[i] = KeypointSource::kNone;
+  views[i] = 0;
+  anchors[i] = 0;
 }
 
 }  // namespace sepmon::perception

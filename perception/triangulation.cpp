@@ -181,6 +181,7 @@ TriangulatedPoint triangulateKeypoint(const std::vector<Camera>& cameras,
     out.depth_used = count(use_depth);
     out.views_2d = 0;
     out.source = KeypointSource::kLifted;
+    if (out.depth_used == 1) out.camera = b.camera;
     double c = 0.0;
     for (std::size_t i = 0; i < n; ++i) c += use_depth[i] ? views[i].confidence : 0.0;
     out.confidence = c / out.depth_used;

@@ -102,8 +102,14 @@ bool usesKeypoints3d(const HumanObserverConfig& config, const FrameInput& frame)
 }
 
 int HumanObserver::observe(const FrameInput& frame, HumanObservation& out,
-                           std::vector<std::string>& faults) {
+                           std::vector<std::string>& faults,
+                           const perception::ConservationEstimator* lengths) {
   candidates_.clear();
+  group_counts_.clear();
+  counts_ = perception::RayConstraintCounts{};
+  known_lengths_.clear();
+  if (lengths != nullptr) lengths->knownLengths(known_lengths_);
+  triangulator_.setKnownLengths(known_lengths_);
   const int n = skeleton_.numKeypoints();
   if (usesKeypoints3d(config_, frame)) {
     const auto& people = frame.keypoints3d->people;
@@ -159,11 +165,14 @@ int HumanObserver::observe(const FrameInput& frame, HumanObservation& out,
       HumanObservation h;
       triangulateGroup(frame, group, h);
       candidates_.push_back(std::move(h));
+      group_counts_.push_back(triangulator_.rayConstraintCounts());
     }
   }
   const perception::PersonSelection selection = tracker_.select(candidates_);
   if (selection.index >= 0) {
     out = candidates_[static_cast<std::size_t>(selection.index)];
+    if (static_cast<std::size_t>(selection.index) < group_counts_.size())
+      counts_ = group_counts_[static_cast<std::size_t>(selection.index)];
   } else {
     out.reset(skeleton_.model(), n);
   }

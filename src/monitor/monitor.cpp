@@ -177,7 +177,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   // Keypoints of the person of interest (Type A).
   const Clock::time_point t_keypoints = Clock::now();
   try {
-    observer.observe(in, observation, faults);
+    observer.observe(in, observation, faults, &conservation);
   } catch (const std::exception& e) {
     faults.push_back(std::string("keypoints: ") + e.what());
     ev.input_ok = false;

@@ -8,6 +8,7 @@
 
 #include "sepmon/monitor/frame_input.hpp"
 #include "sepmon/perception/camera.hpp"
+#include "sepmon/perception/conservation_estimator.hpp"
 #include "sepmon/perception/keypoint_lifting.hpp"
 #include "sepmon/perception/person_tracker.hpp"
 #include "sepmon/perception/person_triangulation.hpp"
@@ -43,8 +44,13 @@ class HumanObserver {
 
   /// The person of interest of the frame into `out` (out.valid all false when nobody);
   /// returns the number of candidate people. `faults` gets one line per unusable input.
+  /// With `lengths` (the run's Type B estimator), keypoints that one camera alone lifted are
+  /// checked against their multi-view neighbours' known bone lengths (PersonTriangulator).
   int observe(const FrameInput& frame, perception::HumanObservation& out,
-              std::vector<std::string>& faults);
+              std::vector<std::string>& faults,
+              const perception::ConservationEstimator* lengths = nullptr);
+  /// What that check did in the chosen person's group (zero counts without `lengths`).
+  const perception::RayConstraintCounts& rayConstraintCounts() const { return counts_; }
 
   const std::vector<perception::HumanObservation>& candidates() const { return candidates_; }
 
@@ -74,6 +80,9 @@ class HumanObserver {
   std::vector<const perception::OpenPosePerson*> group_people_;
   std::vector<cv::Mat> group_depth_;  // headers of the frame's depth images
   std::vector<bool> scratch_2d_, scratch_depth_;
+  std::vector<perception::KnownLength> known_lengths_;
+  std::vector<perception::RayConstraintCounts> group_counts_;  // per candidate
+  perception::RayConstraintCounts counts_;
 };
 
 }  // namespace sepmon::monitor

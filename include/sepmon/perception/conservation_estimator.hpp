@@ -9,6 +9,7 @@
 #include "sepmon/common/types.hpp"
 #include "sepmon/geometry/body_model.hpp"
 #include "sepmon/perception/keypoints.hpp"
+#include "sepmon/perception/ray_length_constraint.hpp"
 
 namespace sepmon::perception {
 
@@ -96,7 +97,9 @@ class ConservationEstimator {
   ConservationEstimator(ConservationEstimator&&) noexcept;
   ConservationEstimator& operator=(ConservationEstimator&&) noexcept;
 
-  /// Adds one frame's keypoints (invalid keypoints skip their pairs). Throws
+  /// Adds one frame's keypoints (invalid keypoints skip their pairs, and so do the pairs
+  /// whose known length placed one end, HumanObservation::anchors: that length is the
+  /// prior's, not a measurement). Throws
   /// std::invalid_argument when the keypoint count does not match the skeleton.
   void add(const HumanObservation& observation);
   /// The estimate over the sliding window.
@@ -106,6 +109,9 @@ class ConservationEstimator {
   ConservationReport wholeRun() const;
   /// Type B covariance σ_k² I of keypoint k from the window estimate.
   Mat3 typeBCovariance(int k) const;
+  /// The window's reliable pairs (past the warm-up, no jump) as known lengths: the inlier
+  /// mean and the spread of the measured lengths (at least min_sigma_m). Reuses `out`.
+  void knownLengths(std::vector<KnownLength>& out, double min_sigma_m = 0.005) const;
 
   const std::vector<LengthPair>& pairs() const { return pairs_; }
   const ConservationConfig& config() const { return config_; }

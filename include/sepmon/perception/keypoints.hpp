@@ -18,6 +18,7 @@ enum class KeypointSource : std::uint8_t {
   kFused,         // two or more cameras, 2D and depth
   kOpenPose3d,    // an OpenPose 3D file
   kFitted,        // the skeleton fitter on a point cloud
+  kConstrained,   // one camera's ray, placed by known bone lengths (ray_length_constraint.hpp)
 };
 const char* toString(KeypointSource source);
 
@@ -31,6 +32,9 @@ struct HumanObservation {
   std::vector<double> confidence;      // [0, 1], mean 2D confidence of the views used
   std::vector<KeypointSource> source;  // evidence per keypoint
   std::vector<int> views;              // cameras that contributed per keypoint
+  // kConstrained keypoints: bit j set when keypoint j's known distance helped place it (those
+  // lengths are not measurements; the Type B estimator skips them). At most 64 keypoints.
+  std::vector<std::uint64_t> anchors;
   int person_index = -1;               // index in the first camera's (or the 3D file's) people
   std::vector<int> person_per_camera;  // index per camera, -1 where not seen
   std::string selection_reason;        // why this person was chosen (or why none was)
@@ -43,6 +47,8 @@ struct HumanObservation {
   /// Marks keypoint k valid with its estimate.
   void set(int k, const Vec3& p, const Mat3& covariance, double conf, KeypointSource src,
            int num_views);
+  /// Marks keypoint k invalid.
+  void clear(int k);
 };
 
 }  // namespace sepmon::perception

@@ -46,6 +46,7 @@ struct TriangulatedPoint {
   KeypointSource source = KeypointSource::kNone;
   int views_2d = 0;    // 2D views used
   int depth_used = 0;  // depth estimates fused
+  int camera = -1;     // the camera of a one-camera estimate (one lifted point), else -1
   double chi2 = 0.0;   // weighted squared residual at the solution
   double confidence = 0.0;
 };

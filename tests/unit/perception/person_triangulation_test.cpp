@@ -110,6 +110,72 @@ TEST(PersonTriangulationTest, TwoSimulatedDepthCamerasGiveCentimetreKeypointsWit
   EXPECT_LE(coverage, 0.99);
 }
 
+TEST(PersonTriangulationTest, KnownBoneLengthsPlaceOneCameraJointsHiddenBehindTheirOwnLimb) {
+  // approach_and_reach, frames 121–190: the person reaches towards the robot and one camera
+  // sees the right elbow only through the forearm and hand in front of it; its depth pixel is
+  // the hand's, 0.1–0.3 m in front of the joint. With the true bone lengths (σ 1 cm, what the
+  // Type B estimator reports for these segments) the one-camera keypoints that have a
+  // multi-view neighbour are checked and placed.
+  sim::Scenario scenario =
+      sim::loadScenario(SEPMON_SOURCE_DIR "/data/scenarios/approach_and_reach.yaml");
+  sim::Simulator simulator(scenario);
+  const io::Rig rig = scenario.rig();
+  const geometry::Skeleton& skeleton = simulator.skeleton();
+  LiftingConfig lifting;
+  lifting.keypoint_noise.sigma_px = 1.5 * std::sqrt(0.8);  // as above
+  lifting.correlated_depth_noise = false;
+  PersonTriangulator plain(rig.cameras, skeleton, lifting, {});
+  PersonTriangulator checked(rig.cameras, skeleton, lifting, {});
+  HumanObservation a, b;
+  std::vector<OpenPoseFrame> frames2d(rig.cameras.size());
+  std::vector<const OpenPosePerson*> people(rig.cameras.size());
+  Errors before, after;
+  int moved = 0, rejected = 0, worst_before_mm = 0, worst_after_mm = 0;
+  for (long f = 121; f <= 190; f += 3) {
+    simulator.step(f);
+    const sim::SimFrame& sf = simulator.frame();
+    std::vector<KnownLength> lengths;
+    for (const geometry::Segment& s : skeleton.segments())
+      if (s.isBone())
+        lengths.push_back({s.a, s.b, (sf.keypoints[s.a] - sf.keypoints[s.b]).norm(), 0.01});
+    checked.setKnownLengths(lengths);
+    for (std::size_t c = 0; c < rig.cameras.size(); ++c) {
+      frames2d[c] = detections(sf.people[c]);
+      people[c] = mostKeypoints(frames2d[c]);
+    }
+    plain.triangulate(people, sf.depth, a);
+    checked.triangulate(people, sf.depth, b);
+    moved += checked.rayConstraintCounts().moved;
+    rejected += checked.rayConstraintCounts().rejected;
+    for (std::size_t k = 0; k < sf.keypoints.size(); ++k) {
+      if (a.source[k] != KeypointSource::kLifted || b.source[k] != KeypointSource::kConstrained)
+        continue;
+      const Vec3 ea = a.p_world[k] - sf.keypoints[k], eb = b.p_world[k] - sf.keypoints[k];
+      const double nse = eb.dot(b.cov[k].ldlt().solve(eb));
+      ++before.n, ++after.n;
+      before.sum += ea.norm(), after.sum += eb.norm();
+      after.inside += nse <= kChi2_3_95 ? 1 : 0;
+      worst_before_mm = std::max(worst_before_mm, static_cast<int>(1e3 * ea.norm()));
+      worst_after_mm = std::max(worst_after_mm, static_cast<int>(1e3 * eb.norm()));
+    }
+  }
+  std::printf(
+      "one-camera keypoints placed by bone lengths: %d (moved %d, rejected %d): MPJPE %.1f mm "
+      "(lifted alone %.1f mm), worst %d mm (%d mm), 95 %% ellipsoid coverage %.3f\n",
+      after.n, moved, rejected, 1e3 * after.sum / std::max(after.n, 1),
+      1e3 * before.sum / std::max(before.n, 1), worst_after_mm, worst_before_mm,
+      static_cast<double>(after.inside) / std::max(after.n, 1));
+  ASSERT_GE(after.n, 40);  // ≈ 24 frames × 2–4 such keypoints
+  ASSERT_GT(moved, 0);     // the hidden elbow is among them
+  // Placed on the 2D ray at the bones' crossing: lateral error from the 2D noise (≈ 1 cm at
+  // 2.5 m), along the ray σ_L/|cos| — a few cm. The lifts alone err by up to 0.3 m.
+  EXPECT_LE(after.sum / after.n, 0.05);
+  EXPECT_LT(after.sum, 0.7 * before.sum);
+  // Their covariance is honest: with n ≈ 50–100 the coverage's SE is 2–3 %; 0.85 is 4 SE
+  // below 0.95.
+  EXPECT_GE(static_cast<double>(after.inside) / after.n, 0.85);
+}
+
 TEST(PersonTriangulationTest, RejectsMismatchedInputs) {
   const std::vector<Camera> cams(2);
   PersonTriangulator t(cams, geometry::Skeleton::get(geometry::PoseModel::kBody25));
