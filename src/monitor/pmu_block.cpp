@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <limits>
 
 #include "sepmon/monitor/pmu_sampler.hpp"
@@ -37,11 +38,14 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   grow(keypoint_ready, frame.keypoints.size());
   grow(robot_ready, nr);
   grow(human_ready, nh);
+  grow(keypoint_reach, frame.keypoints.size());
+  grow(block_kept, frame.pairs.size());
   count = trials;
   std::fill(outside.begin(), outside.begin() + static_cast<std::ptrdiff_t>(B), 0);
   std::fill(keypoint_ready.begin(), keypoint_ready.end(), 0);
   std::fill(human_ready.begin(), human_ready.end(), 0);
   joints_ready = false;
+  joint_reach = 0.0;
   // Robot ends without joint draws are the same in every block of a frame: keep them.
   if (frame.joints_drawn || robot_stamp != frame.stamp || robot_frame != &frame) {
     std::fill(robot_ready.begin(), robot_ready.end(), 0);
@@ -107,7 +111,8 @@ void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_
   if (frame.joints_drawn && !ws.joints_ready) {
     drawSlotNormals(seed, stream, kJointSlot, frame.nq, t0, n, ws.joints.data(), kBlockTrials,
                     ws.words.data());
-    markOutside(ws.joints.data(), frame.nq, kBlockTrials, frame.k * frame.k, n, ws.outside.data());
+    ws.joint_reach = std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials,
+                                           frame.k * frame.k, n, ws.outside.data()));
     ws.joints_ready = true;
   }
   for (std::size_t r = 0; r < frame.robots.size(); ++r) {
@@ -157,6 +162,53 @@ void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorks
   }
 }
 
+namespace {
+
+// The block's own pruning among the pairs `selection` keeps: with every input's largest
+// displacement in this block (drawn keypoints: measured; undrawn ones: the sampler's hard
+// bound; the robot: ‖G‖·max ‖z_q‖), a pair whose smallest distance exceeds the smallest
+// largest distance of its group in every trial of the block cannot be the group's minimum.
+// Valid only when no drawn input left the box (else the frame's pruning is void anyway).
+void pruneBlock(const PmuFrame& frame, const Selection& selection, BlockWorkspace& ws) {
+  const double hard = normalDrawBound() * std::sqrt(3.0);
+  for (std::size_t t = 0; t < frame.keypoints.size(); ++t) {
+    const KeypointTerm& kt = frame.keypoints[t];
+    if (!ws.keypoint_ready[t]) {
+      ws.keypoint_reach[t] = kt.spread * hard;
+      continue;
+    }
+    const double* x = ws.keypoints.data() + 3 * t * B;
+    ws.keypoint_reach[t] =
+        kt.constant() ? 0.0 : largestDisplacement(x, x + B, x + 2 * B, kt.mean, ws.count);
+  }
+  auto reach = [&](const PairTerm& p) {
+    const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
+    return pairReach(frame, p, ws.keypoint_reach[static_cast<std::size_t>(h.a)],
+                     ws.keypoint_reach[static_cast<std::size_t>(h.b)],
+                     frame.robots[static_cast<std::size_t>(p.robot)].spread * ws.joint_reach);
+  };
+  const int np = static_cast<int>(frame.pairs.size());
+  const int groups = selection.per_link ? frame.links : 1;
+  for (int g = 0; g < groups; ++g) {
+    const int begin = selection.per_link ? frame.link_pairs[static_cast<std::size_t>(g)] : 0;
+    const int end = selection.per_link ? frame.link_pairs[static_cast<std::size_t>(g) + 1] : np;
+    double limit = std::numeric_limits<double>::infinity();
+    for (int i = begin; i < end; ++i) {
+      if (!selection.pair_kept[static_cast<std::size_t>(i)]) continue;
+      const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
+      limit = std::min(limit, p.nominal + reach(p));
+    }
+    limit += kPruneMargin;
+    for (int i = begin; i < end; ++i) {
+      const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
+      ws.block_kept[static_cast<std::size_t>(i)] =
+          selection.pair_kept[static_cast<std::size_t>(i)] && p.nominal - reach(p) <= limit;
+    }
+  }
+}
+
+}  // namespace
+
 bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::uint64_t seed,
                        std::uint64_t stream, std::uint64_t t0, int count, BlockWorkspace& ws) {
   ws.begin(frame, count);
@@ -171,18 +223,23 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
     sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
     sampleRobot(frame, nullptr, seed, stream, t0, ws);
   }
+  const std::size_t np = frame.pairs.size();
+  const bool block_pruning = !fallback && selection.pruned;
+  if (block_pruning) pruneBlock(frame, selection, ws);
   prepareHumans(frame, used, ws);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::fill(ws.link_min.begin(), ws.link_min.begin() + static_cast<std::ptrdiff_t>(frame.links * B),
             kInf);
-  for (std::size_t i = 0; i < frame.pairs.size(); ++i) {
-    if (used && !selection.pair_kept[i]) continue;
+  ws.pairs_evaluated = 0;
+  for (std::size_t i = 0; i < np; ++i) {
+    if (block_pruning ? !ws.block_kept[i] : (used && !selection.pair_kept[i])) continue;
     const PairTerm& p = frame.pairs[i];
     const RobotTerm& rt = frame.robots[static_cast<std::size_t>(p.robot)];
     const HumanTerm& ht = frame.humans[static_cast<std::size_t>(p.human)];
     accumulatePairMinimum(ws.robotCore(p.robot), ws.humanCore(frame, p.human),
                           rt.radius + ht.radius, count,
                           ws.link_min.data() + static_cast<std::size_t>(rt.link) * B);
+    ++ws.pairs_evaluated;
   }
   return fallback;
 }

@@ -74,6 +74,7 @@ struct PmuEngine::Impl {
   std::vector<double> samples;  // global minimum (M), then link l at M + l·link_trials
   long link_trials = 0;         // of the current compute
   std::vector<unsigned char> block_fallback;
+  std::vector<int> block_pairs;  // pairs evaluated per block
   std::vector<double> kept_global;
   std::vector<std::vector<double>> kept_links;
 
@@ -95,6 +96,7 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
   const std::size_t size = static_cast<std::size_t>(m + links * link_trials);
   if (samples.size() < size) samples.resize(size);
   block_fallback.assign(static_cast<std::size_t>(blocks), 0);
+  block_pairs.assign(static_cast<std::size_t>(blocks), 0);
   const bool fast = options.engine == PmuEngineKind::kFast;
   // One block per task (simple_partitioner, grain 1): each block writes only its own slice,
   // so the samples do not depend on how TBB spreads the blocks over threads.
@@ -113,11 +115,13 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
                 pmu::evaluateFastBlock(frame, selection, options.seed, stream, first, count, ws)
                     ? 1
                     : 0;
+            block_pairs[static_cast<std::size_t>(b)] = ws.pairs_evaluated;
           } else {
             std::unique_ptr<pmu::FclBlockEvaluator>& evaluator = fcl.local();
             if (!evaluator) evaluator = std::make_unique<pmu::FclBlockEvaluator>(*model);
             evaluator->evaluate(frame, builder.links(), options.seed, stream, first, count,
                                 options.robot, ws);
+            block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size());
           }
           double* g = global() + t0;
           for (int i = 0; i < count; ++i) g[i] = std::numeric_limits<double>::infinity();
@@ -209,6 +213,7 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   out.inputs_sampled_global = 3 * f.global.keypoints_drawn + joint_inputs;
   out.has_distance = f.closest_pair >= 0;
   out.fallback_blocks = 0;
+  out.pairs_evaluated = 0.0;
   if (!out.has_distance) {
     out.links.clear();
     out.closest_link = out.closest_segment = -1;
@@ -222,6 +227,13 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
 
   im.runTrials(stream);
   for (unsigned char b : im.block_fallback) out.fallback_blocks += b;
+  double pair_trials = 0.0;
+  for (std::size_t b = 0; b < im.block_pairs.size(); ++b)
+    pair_trials +=
+        static_cast<double>(im.block_pairs[b]) *
+        static_cast<double>(std::min<long>(
+            pmu::kBlockTrials, im.options.trials - static_cast<long>(b) * pmu::kBlockTrials));
+  out.pairs_evaluated = pair_trials / static_cast<double>(im.options.trials);
 
   const pmu::PairTerm& closest = f.pairs[static_cast<std::size_t>(f.closest_pair)];
   const pmu::RobotTerm& rt = f.robots[static_cast<std::size_t>(closest.robot)];

@@ -22,9 +22,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // FK step of the central differences (rad or m): truncation ~h²·R/6 ≈ 2e-11 m and rounding
 // ~ε·R/h ≈ 4e-11 m for a reach R ≈ 2 m.
 constexpr double kFkStep = 1e-5;
-// A pruned pair must clear the threshold by this much (m): covers rounding in the nominal and
-// kernel distances, so the kept pairs' minimum is the exact minimum bit for bit.
-constexpr double kPruneMargin = 1e-9;
 
 // Built only when throwing: the per-frame path makes no strings.
 std::string keypointLabel(const geometry::Skeleton& skeleton, int k) {
@@ -252,6 +249,20 @@ void PmuFrameBuilder::linearise(PmuFrame& frame) {
   }
 }
 
+double pairReach(const PmuFrame& frame, const PairTerm& p, double reach_a, double reach_b,
+                 double reach_robot) {
+  const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
+  double human = std::max(reach_a, reach_b);
+  if (h.extension > 0.0) {
+    // e = b + ext·u with u = (b − a)/|b − a|: |Δu| ≤ min(2, 2·|Δ(b − a)|/|b − a|).
+    const double bone = (frame.keypoints[static_cast<std::size_t>(h.a)].mean -
+                         frame.keypoints[static_cast<std::size_t>(h.b)].mean)
+                            .norm();
+    human = reach_b + h.extension * std::min(2.0, 2.0 * (reach_a + reach_b) / bone);
+  }
+  return reach_robot + human;
+}
+
 void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFrame& frame,
                              Selection& sel) const {
   const std::size_t np = frame.pairs.size();
@@ -266,20 +277,14 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
     // use_drawn: a keypoint not drawn in every trial is bounded by the sampler's hard bound.
     auto bound = [&](const PairTerm& p, bool use_drawn) {
       const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
-      const KeypointTerm& ka = frame.keypoints[static_cast<std::size_t>(h.a)];
-      const KeypointTerm& kb = frame.keypoints[static_cast<std::size_t>(h.b)];
       const bool drawn_a = !use_drawn || sel.keypoint_drawn[static_cast<std::size_t>(h.a)];
       const bool drawn_b = !use_drawn || sel.keypoint_drawn[static_cast<std::size_t>(h.b)];
-      const double da = ka.spread * (drawn_a ? k : hard);
-      const double db = kb.spread * (drawn_b ? k : hard);
-      double human = std::max(da, db);
-      if (h.extension > 0.0) {
-        // e = b + ext·u with u = (b − a)/|b − a|: |Δu| ≤ min(2, 2·|Δ(b − a)|/|b − a|).
-        const double bone = (ka.mean - kb.mean).norm();
-        human = db + h.extension * std::min(2.0, 2.0 * (da + db) / bone);
-      }
-      const double robot = frame.robots[static_cast<std::size_t>(p.robot)].spread * k;
-      return robot + human;
+      const double da =
+          frame.keypoints[static_cast<std::size_t>(h.a)].spread * (drawn_a ? k : hard);
+      const double db =
+          frame.keypoints[static_cast<std::size_t>(h.b)].spread * (drawn_b ? k : hard);
+      return pairReach(frame, p, da, db,
+                       frame.robots[static_cast<std::size_t>(p.robot)].spread * k);
     };
     // Groups: each link's pairs (per-link minima exact), or all pairs (the global one).
     const int groups = per_link ? frame.links : 1;
@@ -335,6 +340,8 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
       }
     }
   }
+  sel.per_link = per_link;
+  sel.pruned = settings.enabled && np > 0;
   sel.pairs_kept = 0;
   sel.robot_used.assign(frame.robots.size(), 0);
   sel.human_used.assign(frame.humans.size(), 0);

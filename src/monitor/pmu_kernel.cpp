@@ -5,6 +5,7 @@
 #include "sepmon/monitor/pmu_kernel.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace sepmon::monitor::pmu {
@@ -141,6 +142,27 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void outside
   for (int i = 0; i < n; ++i) outside[i] |= static_cast<unsigned char>(acc[i] > box_sq);
 }
 
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void displacementLoop(
+    const double* __restrict x, const double* __restrict y, const double* __restrict z, double cx,
+    double cy, double cz, int n, double* __restrict sq) {
+  for (int i = 0; i < n; ++i) {
+    const double dx = x[i] - cx, dy = y[i] - cy, dz = z[i] - cz;
+    sq[i] = dx * dx + dy * dy + dz * dz;
+  }
+}
+
+// Largest of n values ≥ 0: eight running maxima (one vector), then the remainder.
+double largestOf(const double* v, int n) {
+  double part[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int l = 0; l < 8; ++l) part[l] = std::max(part[l], v[i + l]);
+  double m = 0.0;
+  for (; i < n; ++i) m = std::max(m, v[i]);
+  for (double p : part) m = std::max(m, p);
+  return m;
+}
+
 }  // namespace
 
 void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double* z1,
@@ -150,14 +172,26 @@ void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double
              L(2, 0), L(2, 1), L(2, 2), z0, z1, z2, box_sq, n, x, y, z, outside);
 }
 
-void markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside) {
+double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside) {
   // Squares accumulated in a stack buffer of one block at a time.
   constexpr int kChunk = 256;
   double acc[kChunk];
+  double largest = 0.0;
   for (int start = 0; start < n; start += kChunk) {
     const int m = std::min(kChunk, n - start);
     outsideLoop(z + start, nz, ld, box_sq, m, acc, outside + start);
+    largest = std::max(largest, largestOf(acc, m));
   }
+  return largest;
+}
+
+double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c,
+                           int n) {
+  constexpr int kChunk = 256;
+  assert(n <= kChunk);
+  double sq[kChunk];
+  displacementLoop(x, y, z, c.x(), c.y(), c.z(), n, sq);
+  return std::sqrt(largestOf(sq, n));
 }
 
 void prepareCore(const SegmentBlock& segment, int n, double* dx, double* dy, double* dz,

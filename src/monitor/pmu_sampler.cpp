@@ -5,10 +5,10 @@
 
 #include <Random123/philox.h>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "sepmon/monitor/pmu_philox.hpp"
 #include "sepmon/uncertainty/random_stream.hpp"
@@ -49,19 +49,19 @@ inline Attempt firstAttempt(std::uint64_t word_p, std::uint64_t word3, int p) {
   return {uniformPlusMinus35(word_p, extra), static_cast<int>(extra & 0x7F)};
 }
 
-// out[i] = the fast-path normal of lane i, or NaN where the fast path rejects.
+// out[i] = the fast-path normal of lane i; reject[i] = 1 where the fast path rejects (then
+// out[i] is not a draw: the caller finishes it).
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void fastPathNormals(
     const std::uint64_t* __restrict word_p, const std::uint64_t* __restrict word3, int p, int count,
-    const double* __restrict layer_x, const double* __restrict layer_ratio,
-    double* __restrict out) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double* __restrict layer_x, const double* __restrict layer_ratio, double* __restrict out,
+    unsigned char* __restrict reject) {
   for (int i = 0; i < count; ++i) {
     const std::uint64_t extra = extraBits(word3[i], p);
     const double u = uniformPlusMinus35(word_p[i], extra);
     const std::uint64_t layer = extra & 0x7F;
-    // Unconditional loads and a select: no control flow, so the loop vectorises (gathers).
-    const double z = u * layer_x[layer];
-    out[i] = std::fabs(u) < layer_ratio[layer] ? z : nan;
+    // Unconditional loads (gathers), no control flow: the loop vectorises.
+    out[i] = u * layer_x[layer];
+    reject[i] = static_cast<unsigned char>(!(std::fabs(u) < layer_ratio[layer]));
   }
 }
 
@@ -157,18 +157,29 @@ void drawSlotNormals(std::uint64_t seed, std::uint64_t stream, int slot, int n, 
     philox4x32Lanes(key, n0, kSlotsPerTrial, c1High(static_cast<std::uint32_t>(c)), s_lo, s_hi,
                     count, words + 4 * static_cast<std::size_t>(c) * pad, padded);
   const uncertainty::detail::NormalZiggurat& zig = uncertainty::detail::normalZiggurat();
+  // ≈ 2.8 % of the first attempts leave the fast path (Σ ratio / 128 = 0.9724): found eight
+  // lanes at a time in the reject bytes.
+  constexpr int kChunk = 256;
+  unsigned char reject[kChunk + 8] = {};
   for (int j = 0; j < n; ++j) {
     const std::uint64_t* w = words + 4 * static_cast<std::size_t>(j / kNormalsPerCall) * pad;
     const int p = j % kNormalsPerCall;
+    const std::uint64_t* wp = w + static_cast<std::size_t>(p) * pad;
+    const std::uint64_t* w3 = w + 3 * pad;
     double* o = out + static_cast<std::size_t>(j) * ld;
-    fastPathNormals(w + static_cast<std::size_t>(p) * pad, w + 3 * pad, p, count, zig.x, zig.ratio,
-                    o);
-    for (int i = 0; i < count; ++i) {
-      if (!std::isnan(o[i])) continue;
-      const std::uint64_t wp = w[static_cast<std::size_t>(p) * pad + static_cast<std::size_t>(i)];
-      const std::uint64_t w3 = w[3 * pad + static_cast<std::size_t>(i)];
-      o[i] = finishNormal(firstAttempt(wp, w3, p), seed, stream,
-                          n0 + static_cast<std::uint64_t>(kSlotsPerTrial) * i, j);
+    for (int start = 0; start < count; start += kChunk) {
+      const int m = std::min(kChunk, count - start);
+      fastPathNormals(wp + start, w3 + start, p, m, zig.x, zig.ratio, o + start, reject);
+      std::fill(reject + m, reject + m + 8, 0);
+      for (int i0 = 0; i0 < m; i0 += 8) {
+        std::uint64_t bytes;
+        std::memcpy(&bytes, reject + i0, sizeof bytes);
+        for (; bytes != 0; bytes &= bytes - 1) {
+          const int i = start + i0 + __builtin_ctzll(bytes) / 8;
+          o[i] = finishNormal(firstAttempt(wp[i], w3[i], p), seed, stream,
+                              n0 + static_cast<std::uint64_t>(kSlotsPerTrial) * i, j);
+        }
+      }
     }
   }
 }

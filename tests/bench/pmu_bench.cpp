@@ -69,6 +69,7 @@ void BM_Pmu(benchmark::State& state) {
   state.counters["d_mm"] = 1e3 * out.global.nominal;
   state.counters["u_mm"] = 1e3 * out.global.u;
   state.counters["pairs"] = mode == kFastLink1e4 ? out.pairs_kept_global : out.pairs_kept;
+  state.counters["evaluated"] = out.pairs_evaluated;  // per trial, after the blocks' pruning
   state.counters["inputs"] = mode == kFastLink1e4 ? out.inputs_sampled_global : out.inputs_sampled;
 }
 

@@ -28,6 +28,10 @@ struct BlockWorkspace {
   std::vector<unsigned char> keypoint_ready;  // [t]: KeypointTerm t holds this block's values
   std::vector<unsigned char> robot_ready;     // [r]: RobotTerm r's ends and core are set
   std::vector<unsigned char> human_ready;     // [h]: HumanTerm h's end and core are set
+  std::vector<double> keypoint_reach;         // [t]: max displacement of KeypointTerm t, m
+  std::vector<unsigned char> block_kept;      // [p]: pair p evaluated in this block
+  double joint_reach = 0.0;                   // max ‖z_q‖ over the block's trials
+  int pairs_evaluated = 0;                    // pairs the last fast block evaluated
   bool joints_ready = false;
   std::uint64_t robot_stamp = 0;  // frame whose constant robot ends are cached
   const PmuFrame* robot_frame = nullptr;
@@ -53,9 +57,10 @@ void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_
 /// keypoints must have been sampled.
 void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorkspace& ws);
 
-/// The fast engine on one block: per-link minima over the pairs `selection` keeps, or over
-/// every pair when a drawn input left the box (then every input is drawn). Writes link_min
-/// (+inf for links without a kept pair); returns true when the block fell back.
+/// The fast engine on one block: per-link minima over the pairs `selection` keeps, pruned
+/// further with the block's own largest displacements (exact: docs/pmu.md §3), or over every
+/// pair when a drawn input left the box (then every input is drawn). Writes link_min (+inf
+/// for links without a kept pair) and pairs_evaluated; returns true when the block fell back.
 bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::uint64_t seed,
                        std::uint64_t stream, std::uint64_t t0, int count, BlockWorkspace& ws);
 

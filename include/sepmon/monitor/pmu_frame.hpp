@@ -57,6 +57,8 @@ struct Selection {
   std::vector<unsigned char> human_used;      // [h]: HumanTerm h is in a kept pair
   int pairs_kept = 0;
   int keypoints_drawn = 0;
+  bool per_link = true;  // exact per link (groups: the links' pairs) or globally (all pairs)
+  bool pruned = false;   // pruning enabled: blocks may prune further with their own reach
 };
 
 /// Settings of the exact pruning: the box ‖z‖ ≤ k for every drawn input group.
@@ -64,6 +66,19 @@ struct PruneSettings {
   bool enabled = true;
   double k = 7.0;
 };
+
+/// A pruned pair must clear the threshold by this much (m): covers rounding in the nominal and
+/// kernel distances, so the kept pairs' minimum is the exact minimum bit for bit.
+inline constexpr double kPruneMargin = 1e-9;
+
+struct PmuFrame;
+
+/// Largest change of pair p's distance when its keypoints a, b move by at most reach_a,
+/// reach_b and the link capsule's ends by at most reach_robot (the capsule distance is
+/// 1-Lipschitz in the end points; a hand extension's end moves by at most
+/// reach_b + ext·min(2, 2·(reach_a + reach_b)/|p̂_b − p̂_a|)).
+double pairReach(const PmuFrame& frame, const PairTerm& p, double reach_a, double reach_b,
+                 double reach_robot);
 
 struct PmuFrame {
   std::vector<KeypointTerm> keypoints;

@@ -53,8 +53,11 @@ void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double
                  const double* z2, double box_sq, int n, double* x, double* y, double* z,
                  unsigned char* outside);
 
-/// outside[i] |= (Σ_j z[j·ld + i]² > box_sq) for nz normals per trial.
-void markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside);
+/// outside[i] |= (Σ_j z[j·ld + i]² > box_sq) for nz normals per trial; returns max_i Σ_j z².
+double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside);
+
+/// max_i |(x_i, y_i, z_i) − c| over n ≤ 256 trials: the block's largest displacement from c.
+double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c, int n);
 
 /// Scalar twin of the kernel (same formulas) for single evaluations: |core distance|.
 double segmentDistance(const Vec3& a1, const Vec3& b1, const Vec3& a2, const Vec3& b2);

@@ -8,7 +8,7 @@
 //   (lo32(N), hi16(N) | sub·2^16, lo32(stream), hi32(stream)),  N = trial·256 + slot < 2^48.
 // Normal j of a slot comes first from call sub = ⌊j/3⌋ (three normals per 128-bit call):
 // word p = j mod 3 gives the top 32 bits of a 35-bit uniform, word 3 bits 10p … 10p + 9 its low
-// 3 bits and the 7-bit ziggurat layer. The ziggurat's fast path accepts ≈ 98.8 % of these;
+// 3 bits and the 7-bit ziggurat layer. The ziggurat's fast path accepts 97.2 % of these;
 // the others continue in normal j's own redraw counters sub = 256·(j + 1) + k, k = 0, 1, …
 // (uncertainty::detail::zigguratNormal with 64-bit words), so a redraw never shifts another
 // normal. Distinct (seed, stream, trial, slot, j) never share a counter.

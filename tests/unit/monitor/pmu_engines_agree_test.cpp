@@ -141,6 +141,10 @@ TEST(PmuEnginesAgreeTest, PruningDoesNotChangeASingleSample) {
   const EngineRun pruned = run(arm, options, in);
   EXPECT_LT(pruned.result.pairs_kept, pruned.result.pairs_total);
   EXPECT_EQ(pruned.result.fallback_blocks, 0);  // P(a ‖z‖ > 7) ≈ 1e-10 per draw
+  // Each block prunes further with its own largest displacements (≈ 4σ in 256 trials, not the
+  // 7σ box): fewer pairs evaluated than the frame keeps, the same samples.
+  EXPECT_EQ(all.result.pairs_evaluated, all.result.pairs_total);
+  EXPECT_LT(pruned.result.pairs_evaluated, pruned.result.pairs_kept);
   EXPECT_EQ(pruned.global, all.global);
   EXPECT_EQ(pruned.links, all.links);
   // A small box (k = 1.5) prunes little but sends many blocks to the exact fallback, which
