@@ -18,6 +18,7 @@ HumanObserverConfig humanObserverConfig(const MonitorConfig& c) {
   o.tracker = c.tracker;
   o.use_keypoints3d = c.keypoint_source != KeypointSourceKind::kOpenPose2d;
   o.use_openpose2d = c.keypoint_source != KeypointSourceKind::kOpenPose3d;
+  o.bone_length_check = c.bone_length_check;
   return o;
 }
 
@@ -108,7 +109,7 @@ int HumanObserver::observe(const FrameInput& frame, HumanObservation& out,
   group_counts_.clear();
   counts_ = perception::RayConstraintCounts{};
   known_lengths_.clear();
-  if (lengths != nullptr) lengths->knownLengths(known_lengths_);
+  if (lengths != nullptr && config_.bone_length_check) lengths->knownLengths(known_lengths_);
   triangulator_.setKnownLengths(known_lengths_);
   const int n = skeleton_.numKeypoints();
   if (usesKeypoints3d(config_, frame)) {

@@ -91,6 +91,7 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
       m.number("min_confidence", c.lifting.keypoint_noise.min_confidence, 0.0, 1.0);
   c.lifting.correlated_depth_noise =
       m.boolean("correlated_depth_noise", c.lifting.correlated_depth_noise);
+  c.bone_length_check = m.boolean("bone_length_check", c.bone_length_check);
   c.conservation.window_frames =
       static_cast<int>(m.integer("window_frames", c.conservation.window_frames, 10, 1000000));
   c.conservation.warmup_frames =

@@ -1,6 +1,7 @@
 // End to end on RealSense bags: a simulated recording written as one lz4 bag per camera;
 // `sepmon monitor` on the bags gives the same records as `sepmon convert` then `sepmon monitor`
-// on the converted recording, and as on the original recording (same seed).
+// on the converted recording, and as on the original recording without its OpenPose files
+// (same seed).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -76,7 +77,14 @@ TEST_F(BagCliTest, MonitorOnBagsEqualsConvertThenMonitor) {
       << sepmon::test::readText(*dir_ + "/out.txt");
   ASSERT_EQ(run("monitor " + conv + common + *dir_ + "/conv.jsonl"), 0)
       << sepmon::test::readText(*dir_ + "/out.txt");
-  ASSERT_EQ(run("monitor " + *dir_ + "/rec" + common + *dir_ + "/rec.jsonl"), 0)
+  // The original recording without its OpenPose files (a bag has depth, not detections).
+  const std::string depth_only = *dir_ + "/rec_depth_only";
+  fs::remove_all(depth_only);
+  fs::copy(*dir_ + "/rec", depth_only, fs::copy_options::recursive);
+  fs::remove_all(depth_only + "/keypoints3d");
+  for (const auto& cam : fs::directory_iterator(depth_only + "/cameras"))
+    fs::remove_all(cam.path() / "openpose");
+  ASSERT_EQ(run("monitor " + depth_only + common + *dir_ + "/rec.jsonl"), 0)
       << sepmon::test::readText(*dir_ + "/out.txt");
   const auto bags = sepmon::monitor::readFrameRecords(*dir_ + "/bags.jsonl");
   ASSERT_EQ(bags.size(), static_cast<std::size_t>(kFrames));

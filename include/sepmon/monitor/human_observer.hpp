@@ -22,7 +22,8 @@ struct HumanObserverConfig {
   perception::PersonTrackerConfig tracker;
   bool use_keypoints3d = true;  // prefer an OpenPose 3D file when the frame has one
   bool use_openpose2d = true;
-  double sigma_3d = 0.01;             // m per axis: Type A of OpenPose 3D keypoints
+  bool bone_length_check = true;  // PersonTriangulator::setKnownLengths from the Type B estimator
+  double sigma_3d = 0.01;         // m per axis: Type A of OpenPose 3D keypoints
   double max_association_chi2 = 6.0;  // mean χ² per 2D residual for two detections to match
 };
 

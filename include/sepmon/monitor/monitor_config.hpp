@@ -36,6 +36,7 @@ struct MonitorConfig {
   PmuOptions pmu;
   EvidenceConfig evidence;
   KeypointSourceKind keypoint_source = KeypointSourceKind::kAuto;
+  bool bone_length_check = true;  // one-camera keypoints against known bone lengths
   perception::FilterConfig filter;
   perception::SelfFilterConfig self_filter;
   perception::BackgroundConfig background;
