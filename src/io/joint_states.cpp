@@ -29,11 +29,15 @@ Eigen::Map<const VecX> JointStates::sample(std::size_t i) const {
 }
 
 void JointStates::add(double t, const VecX& q) {
+  if (q.size() == numJoints() && !q.allFinite()) throw std::invalid_argument("joint states: non-finite sample");
+  append(t, q);
+}
+
+void JointStates::append(double t, const VecX& q) {
   if (q.size() != numJoints())
     throw std::invalid_argument("joint states: sample has " + std::to_string(q.size()) +
                                 " values, expected " + std::to_string(numJoints()));
-  if (!std::isfinite(t) || !q.allFinite())
-    throw std::invalid_argument("joint states: non-finite sample");
+  if (!std::isfinite(t)) throw std::invalid_argument("joint states: non-finite time");
   if (!t_.empty() && !(t > t_.back()))
     throw std::invalid_argument("joint states: time " + detail::formatDouble(t) +
                                 " is not after the previous sample " +
@@ -63,6 +67,21 @@ void JointStates::at(double t, VecX& q, double tolerance) const {
   const double w = (t - t_[i - 1]) / (t_[i] - t_[i - 1]);
   for (std::size_t j = 0; j < n; ++j)
     q[static_cast<Eigen::Index>(j)] = (1.0 - w) * q_[(i - 1) * n + j] + w * q_[i * n + j];
+}
+
+double JointStates::sampleGap(double t) const {
+  const auto hi = std::lower_bound(t_.begin(), t_.end(), t);
+  if (hi == t_.begin() || hi == t_.end() || *hi == t) return 0.0;
+  return *hi - *(hi - 1);
+}
+
+double JointStates::medianInterval() const {
+  if (t_.size() < 2) return 0.0;
+  std::vector<double> dt(t_.size() - 1);
+  for (std::size_t i = 1; i < t_.size(); ++i) dt[i - 1] = t_[i] - t_[i - 1];
+  const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  return *mid;
 }
 
 VecX JointStates::at(double t) const {
@@ -128,7 +147,7 @@ JointStates JointStates::readCsv(const std::string& path) {
     const double t = table.number(r, 0);
     for (int j = 0; j < out.numJoints(); ++j) q[j] = table.number(r, j + 1);
     try {
-      out.add(t, q);
+      out.append(t, q);
     } catch (const std::invalid_argument& e) {
       throw InputError(e.what(), path, -1, "line " + std::to_string(table.line[r]));
     }

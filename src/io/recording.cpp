@@ -93,6 +93,7 @@ Recording Recording::open(const std::string& dir) {
   rec.frames_ = readFrames(dir + "/frames.csv", rec.rig_);
   const std::string joints = dir + "/robot/joint_states.csv";
   rec.joints_ = JointStates::readCsv(joints);
+  rec.max_joint_gap_ = kMaxJointGap * rec.joints_.medianInterval();
   if (!rec.frames_.empty()) {
     if (rec.joints_.empty()) throw InputError("no joint samples for the frames", joints);
     const double t0 = rec.joints_.time(0), t1 = rec.joints_.time(rec.joints_.size() - 1);
@@ -172,7 +173,14 @@ std::optional<std::string> Recording::keypoints3dPath(std::size_t i) const {
 
 void Recording::jointState(std::size_t i, VecX& q) const {
   checkIndex(i, 0);
-  joints_.at(frames_[i].t, q);
+  const double t = frames_[i].t;
+  const double gap = joints_.sampleGap(t);
+  if (max_joint_gap_ > 0.0 && gap > max_joint_gap_)
+    throw InputError("joint states missing: no sample for " + detail::formatDouble(gap) +
+                         " s around t = " + detail::formatDouble(t) + " s (more than " +
+                         detail::formatDouble(kMaxJointGap) + " median sample intervals)",
+                     dir_ + "/robot/joint_states.csv", frames_[i].frame, "t");
+  joints_.at(t, q);
 }
 
 VecX Recording::jointState(std::size_t i) const {

@@ -37,7 +37,14 @@ class JointStates {
   /// Throws std::invalid_argument naming a joint that is absent.
   JointStates reordered(const std::vector<std::string>& names) const;
 
-  /// Reads robot/joint_states.csv; sepmon::InputError names the file, line and column.
+  /// The time (s) between the two samples that at(t) blends: 0 when t is a sample time or
+  /// outside the samples. A long one means samples are missing around t.
+  double sampleGap(double t) const;
+  /// Median time between consecutive samples (s); 0 with fewer than two samples. Allocates.
+  double medianInterval() const;
+  /// Reads robot/joint_states.csv; sepmon::InputError names the file, line and column. Joint
+  /// values that are nan or inf in the file are kept as recorded (a driver's fault belongs to
+  /// the frames it reaches: at() returns a non-finite q there); times must be finite.
   static JointStates readCsv(const std::string& path);
   void writeCsv(const std::string& path) const;
   /// The header and one row as written to the CSV (used for streaming writes).
@@ -47,6 +54,7 @@ class JointStates {
   bool operator==(const JointStates& other) const;
 
  private:
+  void append(double t, const VecX& q);  // add() without the finiteness check of q
   std::vector<std::string> names_;
   std::vector<double> t_;
   std::vector<double> q_;  // row-major, size() x numJoints()

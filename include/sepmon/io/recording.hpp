@@ -69,7 +69,11 @@ class Recording {
 
   const JointStates& jointStates() const { return joints_; }
   /// Joint values at frames()[i].t (joint_states.csv order), interpolated between samples.
+  /// Throws sepmon::InputError naming the file and frame when the samples around that time are
+  /// more than kMaxJointGap median sample intervals apart (joint states missing for the frame:
+  /// an interpolation across the gap would be a guess, not a measurement).
   void jointState(std::size_t i, VecX& q) const;
+  static constexpr double kMaxJointGap = 2.0;
   VecX jointState(std::size_t i) const;
 
   bool hasGroundTruth() const { return groundtruth_ != nullptr; }
@@ -84,6 +88,7 @@ class Recording {
   Rig rig_;
   std::vector<FrameRecord> frames_;
   JointStates joints_;
+  double max_joint_gap_ = 0.0;  // s; 0: no limit (fewer than two samples)
   std::shared_ptr<const GroundTruth> groundtruth_;
   std::vector<long> gt_index_;  // row -> index into groundtruth_->frames, -1 when absent
 };
