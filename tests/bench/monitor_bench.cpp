@@ -9,7 +9,7 @@
 //   monitor_bench --rss_frames=N [--rss_scenario=I]
 //       replays scenario I (default 0) for N frames on all threads and prints the resident set
 //       size (/proc/self/statm) after the first minute of recording time (60 s · fps frames),
-//       every further 10 minutes of recording time, and at the end.
+//       every further 20 s of recording time, and at the end.
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
@@ -254,7 +254,7 @@ int rssRun(long frames, int scenario) {
   monitor::FrameInput frame;
   monitor::FrameRecord record;
   const long minute = static_cast<long>(60.0 * r.fps);
-  const long report_every = 10 * minute;
+  const long report_every = minute / 3;  // every 20 s of recording after the first minute
   long rss_minute = -1;
   const auto start = std::chrono::steady_clock::now();
   std::printf("scenario %s, %ld frames (%.1f min of recording at %.0f fps), M = %ld\n",
