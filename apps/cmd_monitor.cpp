@@ -18,6 +18,7 @@
 #include "sepmon/common/error.hpp"
 #include "sepmon/geometry/robot_model.hpp"
 #include "sepmon/io/recording.hpp"
+#include "sepmon/monitor/camera_placement.hpp"
 #include "sepmon/monitor/fault_injection.hpp"
 #include "sepmon/monitor/monitor.hpp"
 #include "sepmon/monitor/overlay_view.hpp"
@@ -91,6 +92,7 @@ int runMonitor(const MonitorArgs& args) {
   geometry::RobotModel model = geometry::RobotModel::fromUrdfFile(
       rig.robot.urdf, geometry::PackagePath::fromEnvironment(rig.robot.package_path));
   model.setBasePose(rig.robot.T_world_base);
+  monitor::checkCameraPlacement(rig, model, args.recording + "/rig.yaml");
   monitor::FaultInjector injector(args.inject, rig, config.pmu.seed);
   monitor::Monitor mon(rig, model, config);
   perception::OpenPoseReaderConfig openpose;

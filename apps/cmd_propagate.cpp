@@ -497,7 +497,9 @@ void printJson(const ModelFile& file, const PropagateArgs& args, const RunInfo& 
   }
   root["inputs"] = inputs;
   root["elapsed_s"] = info.elapsed_s;
-  std::cout << root.dump(2) << "\n";
+  // The model file's names and description are printed as they are; bytes that are not UTF-8
+  // become U+FFFD (an exception here was a runtime failure, exit 1; found by fuzzing).
+  std::cout << root.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
 }
 
 // Decimals showing ndig + 2 significant digits of u.

@@ -16,7 +16,7 @@ endforeach()
 file(GLOB integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 if(integration_tests)
   sepmon_add_test(integration_tests SOURCES ${integration_tests}
-    LIBS sepmon::core opencv_videoio yaml-cpp nlohmann_json::nlohmann_json)
+    LIBS sepmon::core opencv_videoio opencv_imgcodecs yaml-cpp nlohmann_json::nlohmann_json)
   add_dependencies(integration_tests sepmon)
   target_compile_definitions(integration_tests PRIVATE SEPMON_EXE="$<TARGET_FILE:sepmon>")
 endif()

@@ -107,7 +107,9 @@ std::string toJsonLine(const FrameRecord& r) {
   j["mc_trials"] = r.mc_trials;
   j["latency_ms"] = number(r.latency_ms);
   j["faults"] = r.faults;
-  return j.dump();
+  // Fault texts can quote bytes of a corrupt input file: invalid UTF-8 becomes U+FFFD instead
+  // of an exception that would end the run (found by fuzzing, issue 9).
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 FrameRecord frameRecordFromJson(const std::string& line, const std::string& file, long line_no) {
