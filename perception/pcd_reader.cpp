@@ -71,6 +71,59 @@ double fieldValue(const std::uint8_t* point, const XyzField& f) {
   return v;
 }
 
+// What the header promises must fit in the file, checked before PCL allocates it: an ASCII
+// body needs at least a byte per point, a binary one POINTS x point size bytes, and a
+// binary_compressed one starts with its compressed and uncompressed sizes, the latter exactly
+// POINTS x point size (PCL would otherwise allocate whatever those 4 bytes say, up to 4 GB).
+void checkBodySize(const std::string& path, const PcdHeader& header) {
+  std::ifstream file(path, std::ios::binary);
+  std::vector<long> size, count;
+  std::string line;
+  for (int n = 0; n < kMaxHeaderLines && std::getline(file, line); ++n) {
+    std::istringstream tokens(line);
+    std::string key;
+    tokens >> key;
+    std::vector<long>* target = key == "SIZE" ? &size : key == "COUNT" ? &count : nullptr;
+    if (target != nullptr)
+      for (long v; tokens >> v;) target->push_back(v);
+    if (key == "DATA") break;
+  }
+  const std::streamoff body = file.tellg();
+  file.seekg(0, std::ios::end);
+  const long available = body < 0 ? 0 : static_cast<long>(file.tellg() - body);
+  if (count.empty()) count.assign(size.size(), 1);
+  long point_size = 0;
+  for (std::size_t i = 0; i < size.size() && i < count.size(); ++i) {
+    if (size[i] <= 0 || size[i] > 8 || count[i] <= 0 || count[i] > (1L << 20)) return;  // PCL's
+    point_size += size[i] * count[i];
+  }
+  if (size.size() != header.fields.size() || count.size() != size.size() || point_size == 0)
+    return;  // PCL rejects an inconsistent header itself
+  long needed = 0;
+  if (__builtin_mul_overflow(header.points, point_size, &needed))
+    throw InputError("POINTS x point size is too large", path, -1, "POINTS");
+  const auto fail = [&](const std::string& why) {
+    throw InputError(why + " (truncated or corrupt " + header.data + " body)", path, -1, "DATA");
+  };
+  if (header.data == "ascii" && header.points > available)
+    fail("the header promises " + std::to_string(header.points) + " points in " +
+         std::to_string(available) + " bytes");
+  if (header.data == "binary" && needed > available)
+    fail(std::to_string(needed) + " bytes of points expected, " + std::to_string(available) +
+         " in the file");
+  if (header.data == "binary_compressed") {
+    std::uint32_t sizes[2] = {0, 0};
+    file.seekg(body);
+    if (available < 8 || !file.read(reinterpret_cast<char*>(sizes), sizeof sizes))
+      fail("no compressed data sizes");
+    if (static_cast<long>(sizes[1]) != needed)
+      fail("uncompressed size " + std::to_string(sizes[1]) + " != POINTS x point size " +
+           std::to_string(needed));
+    if (static_cast<long>(sizes[0]) > available - 8)
+      fail("compressed size " + std::to_string(sizes[0]) + " beyond the end of the file");
+  }
+}
+
 }  // namespace
 
 PcdHeader readPcdHeader(const std::string& path) {
@@ -108,8 +161,16 @@ PcdHeader readPcdHeader(const std::string& path) {
   if (h.fields.empty()) throw InputError("header has no FIELDS", path, -1, "FIELDS");
   if (!has_width) throw InputError("header has no WIDTH", path, -1, "WIDTH");
   if (!has_height) h.height = 1;
-  if (!has_points) h.points = h.width * h.height;
-  if (h.points != h.width * h.height)
+  // PCL holds WIDTH and HEIGHT as 32-bit counts; their product must not overflow either.
+  constexpr long kMaxCount = 0xffffffffL;
+  for (const auto& [count, field] : {std::pair{h.width, "WIDTH"}, std::pair{h.height, "HEIGHT"}})
+    if (count > kMaxCount)
+      throw InputError("must be at most " + std::to_string(kMaxCount), path, -1, field);
+  long width_x_height = 0;
+  if (__builtin_mul_overflow(h.width, h.height, &width_x_height))
+    throw InputError("WIDTH x HEIGHT is too large", path, -1, "POINTS");
+  if (!has_points) h.points = width_x_height;
+  if (h.points != width_x_height)
     throw InputError("POINTS " + std::to_string(h.points) + " != WIDTH x HEIGHT " +
                          std::to_string(h.width) + " x " + std::to_string(h.height),
                      path, -1, "POINTS");
@@ -118,6 +179,7 @@ PcdHeader readPcdHeader(const std::string& path) {
 
 void readPcd(const std::string& path, PointCloud& out, std::uint8_t camera_index) {
   const PcdHeader header = readPcdHeader(path);
+  checkBodySize(path, header);
   pcl::PCLPointCloud2 cloud;
   // PCL checks the body against the header (sizes, compressed length) and fails on a short
   // file; it reports why on stderr.

@@ -1,0 +1,89 @@
+// PCD headers that promise more than the file holds (found while fuzzing the reader, issue 9):
+// each is an InputError naming the file and the field, raised before PCL allocates what the
+// header claims (a 100-byte file could otherwise ask for 4 GB), and WIDTH x HEIGHT may not
+// overflow.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "sepmon/common/error.hpp"
+#include "sepmon/perception/pcd_reader.hpp"
+
+namespace sepmon::perception {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string header(const std::string& width, const std::string& height, const std::string& points,
+                   const std::string& data) {
+  return "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + width +
+         "\nHEIGHT " + height + "\nPOINTS " + points + "\nDATA " + data + "\n";
+}
+
+class PcdHeaderLimitsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) / ("sepmon_pcd_limits_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& bytes) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+  }
+  // readPcd(path) throws an InputError naming the file and `field`.
+  void expectError(const std::string& path, const std::string& field) {
+    try {
+      readPcd(path);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.field(), field) << e.what();
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(PcdHeaderLimitsTest, WidthTimesHeightMayNotOverflow) {
+  // 3037000500² > 2^63: the product overflowed a long (UBSan: signed overflow).
+  expectError(write("overflow.pcd", header("3037000500", "3037000500", "1", "ascii")), "POINTS");
+  expectError(write("wide.pcd", header("4294967296", "1", "4294967296", "ascii")), "WIDTH");
+  expectError(write("tall.pcd", header("1", "99999999999", "99999999999", "ascii")), "HEIGHT");
+}
+
+TEST_F(PcdHeaderLimitsTest, MorePointsThanTheFileHoldsAreRefusedBeforeReading) {
+  expectError(write("ascii.pcd", header("1000000000", "1", "1000000000", "ascii") + "0 0 0\n"),
+              "DATA");
+  expectError(write("binary.pcd", header("1000", "1", "1000", "binary") + std::string(12, '\0')),
+              "DATA");
+}
+
+TEST_F(PcdHeaderLimitsTest, CompressedSizesMustMatchTheHeader) {
+  // One point (12 bytes uncompressed), but the body claims 0xffffffff uncompressed bytes.
+  std::string body(8, '\0');
+  const std::uint32_t sizes[2] = {13, 0xffffffffu};
+  body.assign(reinterpret_cast<const char*>(sizes), sizeof sizes);
+  body += std::string(1, '\x0b') + std::string(12, '\0');  // one LZF literal run of 12 bytes
+  expectError(write("claims_4gb.pcd", header("1", "1", "1", "binary_compressed") + body), "DATA");
+  // The same with the right uncompressed size but a compressed size beyond the end.
+  const std::uint32_t beyond[2] = {1000, 12};
+  std::string body2(reinterpret_cast<const char*>(beyond), sizeof beyond);
+  body2 += std::string(1, '\x0b') + std::string(12, '\0');
+  expectError(write("beyond.pcd", header("1", "1", "1", "binary_compressed") + body2), "DATA");
+  // And correct: one point at the origin.
+  const std::uint32_t good[2] = {13, 12};
+  std::string body3(reinterpret_cast<const char*>(good), sizeof good);
+  body3 += std::string(1, '\x0b') + std::string(12, '\0');
+  const PointCloud cloud =
+      readPcd(write("good.pcd", header("1", "1", "1", "binary_compressed") + body3));
+  ASSERT_EQ(cloud.size(), 1u);
+  EXPECT_EQ(cloud.xyz[0], Vec3f::Zero());
+}
+
+}  // namespace
+}  // namespace sepmon::perception
