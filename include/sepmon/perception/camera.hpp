@@ -21,11 +21,11 @@ struct Intrinsics {
 /// Stereo depth camera noise (Type A): sigma_z(z) = z^2 * subpixel / (fx * baseline) along the
 /// ray, and lateral sigma_px * z / f. Pixels outside [min_range, max_range] are invalid.
 struct DepthNoiseModel {
-  double subpixel = 0.08;   // px, RMS disparity error (D435 data sheet order of magnitude)
-  double baseline = 0.05;   // m
-  double sigma_px = 0.3;    // px, lateral pixel noise
-  double min_range = 0.2;   // m
-  double max_range = 6.0;   // m
+  double subpixel = 0.08;  // px, RMS disparity error (D435 data sheet order of magnitude)
+  double baseline = 0.05;  // m
+  double sigma_px = 0.3;   // px, lateral pixel noise
+  double min_range = 0.2;  // m
+  double max_range = 6.0;  // m
   double sigmaZ(double z_m, double fx) const { return z_m * z_m * subpixel / (fx * baseline); }
   double sigmaLateral(double z_m, double f) const { return sigma_px * z_m / f; }
 };
@@ -33,7 +33,7 @@ struct DepthNoiseModel {
 struct Camera {
   std::string name;
   Intrinsics intrinsics;
-  double depth_scale = 0.001;  // metres per depth unit of the 16-bit image
+  double depth_scale = 0.001;                        // metres per depth unit of the 16-bit image
   Isometry3 T_world_camera = Isometry3::Identity();  // camera frame: x right, y down, z ahead
   DepthNoiseModel noise;
   bool has_depth = true;  // false: a 2D-only (motion-capture) camera
