@@ -216,7 +216,8 @@ int runKeypoints(const KeypointsArgs& args) {
     j["read_ms"] = read_ms;
     j["keypoints_ms"] = keypoints_ms;
     j["latency_ms"] = msSince(t0);
-    out << j.dump() << "\n";
+    // Fault texts can quote bytes of a corrupt file: invalid UTF-8 becomes U+FFFD.
+    out << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     out.flush();  // an interrupted run keeps every frame written so far
     if (input_faults > 0 || faults.size() > input_faults) {
       if (bad_frames++ == 0) first_fault = faults.front();
