@@ -92,7 +92,7 @@ int runMonitor(const MonitorArgs& args) {
   geometry::RobotModel model = geometry::RobotModel::fromUrdfFile(
       rig.robot.urdf, geometry::PackagePath::fromEnvironment(rig.robot.package_path));
   model.setBasePose(rig.robot.T_world_base);
-  monitor::checkCameraPlacement(rig, model, args.recording + "/rig.yaml");
+  monitor::checkCameraPlacement(rig, model, bags ? args.bag.rig : args.recording + "/rig.yaml");
   monitor::FaultInjector injector(args.inject, rig, config.pmu.seed);
   monitor::Monitor mon(rig, model, config);
   perception::OpenPoseReaderConfig openpose;
