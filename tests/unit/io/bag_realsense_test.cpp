@@ -2,6 +2,11 @@
 // and headers) reads back frame for frame identical, with every chunk compression; a bag
 // without depth topics is an error naming file and topics; intrinsics that differ from the rig
 // are a warning naming both values; plain ROS topics and a JointState topic are read too.
+//
+// GCC 12 at -O3 reports a false -Wnonnull inside std::vector<double>::_M_assign_aux for this
+// file (memmove of zero bytes from an empty vector's null data pointer, which is never
+// executed); no line of the test is named. Silenced here only.
+#pragma GCC diagnostic ignored "-Wnonnull"
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
