@@ -29,7 +29,8 @@ Eigen::Map<const VecX> JointStates::sample(std::size_t i) const {
 }
 
 void JointStates::add(double t, const VecX& q) {
-  if (q.size() == numJoints() && !q.allFinite()) throw std::invalid_argument("joint states: non-finite sample");
+  if (q.size() == numJoints() && !q.allFinite())
+    throw std::invalid_argument("joint states: non-finite sample");
   append(t, q);
 }
 
