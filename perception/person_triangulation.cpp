@@ -67,8 +67,8 @@ void PersonTriangulator::solve(const std::vector<const OpenPosePerson*>& people,
 
 // A one-camera keypoint's depth may belong to whatever lies in front of the joint; its
 // neighbours at known distances say whether it does (ray_length_constraint.hpp). Anchors are
-// multi-view keypoints and, from the second pass on, keypoints placed in an earlier pass (a
-// heel by its ankle once the knee has placed the ankle).
+// multi-view keypoints and keypoints the check has already placed (a heel by its ankle once
+// the knee has placed the ankle); passes repeat while they find new anchors.
 void PersonTriangulator::constrainOneCameraKeypoints(HumanObservation& out) {
   counts_ = RayConstraintCounts{};
   if (known_lengths_.empty()) return;
