@@ -131,9 +131,24 @@ PcdHeader readPcdHeader(const std::string& path) {
   if (!file) throw InputError("cannot open the PCD file", path);
   PcdHeader h;
   bool has_points = false, has_width = false, has_height = false;
+  long sizes = -1, types = -1, counts = -1;  // entries of SIZE, TYPE, COUNT (-1: no line)
+  const auto entries = [](std::istringstream& tokens) {
+    long n = 0;
+    for (std::string t; tokens >> t;) ++n;
+    return n;
+  };
   std::string line;
   for (int n = 0; n < kMaxHeaderLines && std::getline(file, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // The header is text: a control or non-ASCII byte is corruption, and PCL's own header
+    // parser dereferences null on some of them (found by fuzzing, issue 9).
+    for (const char ch : line) {
+      const auto b = static_cast<unsigned char>(ch);
+      if ((b < 0x20 && b != '\t') || b > 0x7e)
+        throw InputError(
+            "header line " + std::to_string(n + 1) + " holds a byte that is not printable ASCII",
+            path, -1, "header");
+    }
     if (line.empty() || line[0] == '#') continue;
     std::istringstream tokens(line);
     std::string key;
@@ -142,6 +157,12 @@ PcdHeader readPcdHeader(const std::string& path) {
       tokens >> h.version;
     } else if (key == "FIELDS") {
       for (std::string f; tokens >> f;) h.fields.push_back(f);
+    } else if (key == "SIZE") {
+      sizes = entries(tokens);
+    } else if (key == "TYPE") {
+      types = entries(tokens);
+    } else if (key == "COUNT") {
+      counts = entries(tokens);
     } else if (key == "WIDTH") {
       h.width = parseCount(path, "WIDTH", tokens);
       has_width = true;
@@ -154,11 +175,26 @@ PcdHeader readPcdHeader(const std::string& path) {
     } else if (key == "DATA") {
       tokens >> h.data;
       break;
+    } else if (key != "VIEWPOINT") {
+      throw InputError("unknown header key '" + key + "' on line " + std::to_string(n + 1), path,
+                       -1, "header");
     }
   }
   if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
     throw InputError("missing or unknown DATA type '" + h.data + "'", path, -1, "DATA");
   if (h.fields.empty()) throw InputError("header has no FIELDS", path, -1, "FIELDS");
+  // One SIZE and TYPE (and COUNT, when given) per field: PCL indexes them by field without
+  // checking (a header without SIZE crashed it, found by fuzzing).
+  const auto fields = static_cast<long>(h.fields.size());
+  for (const auto& [n, key] :
+       {std::pair{sizes, "SIZE"}, std::pair{types, "TYPE"}, std::pair{counts, "COUNT"}}) {
+    if (n == -1 && std::string(key) == "COUNT") continue;
+    if (n != fields)
+      throw InputError(
+          n < 0 ? std::string("header has no ") + key
+                : std::to_string(n) + " entries for " + std::to_string(fields) + " FIELDS",
+          path, -1, key);
+  }
   if (!has_width) throw InputError("header has no WIDTH", path, -1, "WIDTH");
   if (!has_height) h.height = 1;
   // PCL holds WIDTH and HEIGHT as 32-bit counts; their product must not overflow either.

@@ -53,7 +53,15 @@ sepmon_add_fuzzer(openpose SOURCES openpose_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(rig SOURCES rig_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(scenario SOURCES scenario_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(joint_states SOURCES joint_states_fuzzer.cpp LIBS sepmon_fuzz_parsers)
-sepmon_add_fuzzer(pcd SOURCES pcd_fuzzer.cpp LIBS sepmon::perception)
+# The PCD reader alone (PCL io inside): instrumenting all of sepmon_perception takes too long.
+find_package(PCL REQUIRED COMPONENTS common io filters)
+add_library(sepmon_fuzz_pcd STATIC ${sepmon_root}/perception/pcd_reader.cpp
+  ${sepmon_root}/perception/cloud_fusion.cpp ${sepmon_root}/perception/depth_to_cloud.cpp
+  ${sepmon_root}/perception/crop_voxel.cpp ${sepmon_root}/perception/pixel_projection.cpp)
+target_link_libraries(sepmon_fuzz_pcd PUBLIC ${PCL_LIBRARIES} opencv_core TBB::tbb)
+target_include_directories(sepmon_fuzz_pcd PUBLIC ${sepmon_root}/include ${PCL_INCLUDE_DIRS})
+target_compile_definitions(sepmon_fuzz_pcd PUBLIC ${PCL_DEFINITIONS})
+sepmon_add_fuzzer(pcd SOURCES pcd_fuzzer.cpp LIBS sepmon_fuzz_pcd)
 sepmon_add_fuzzer(expression_model SOURCES expression_model_fuzzer.cpp LIBS sepmon::uncertainty)
 # The model-file reader lives in the `propagate` subcommand: the target runs that subcommand.
 sepmon_add_fuzzer(propagate_model

@@ -63,6 +63,30 @@ TEST_F(PcdHeaderLimitsTest, MorePointsThanTheFileHoldsAreRefusedBeforeReading) {
               "DATA");
 }
 
+TEST_F(PcdHeaderLimitsTest, MalformedHeaderLinesAreRefusedBeforePclReadsThem) {
+  // PCL 1.13's reader dereferenced null on a header holding NUL and control bytes (fuzzing,
+  // tests/fuzz/corpus/pcd/regression_nul_in_header.pcd).
+  std::string nul = header("1", "1", "1", "ascii") + "0 0 1\n";
+  nul.insert(11, std::string("\x01\0\0\0LDS", 8));
+  expectError(write("nul.pcd", nul), "header");
+  std::string field = header("1", "1", "1", "ascii") + "0 0 1\n";
+  field.replace(field.find("FIELDS x y z"), 12, "FIELDS x \x06 z");
+  expectError(write("control.pcd", field), "header");
+  std::string latin = header("1", "1", "1", "ascii") + "0 0 1\n";
+  latin.replace(latin.find("FIELDS x y z"), 12, "FIELDS x \xe9 z");
+  expectError(write("latin.pcd", latin), "header");
+  // One SIZE and TYPE entry per field (PCL indexes them per field unchecked).
+  std::string no_size = header("1", "1", "1", "ascii") + "0 0 1\n";
+  no_size.erase(no_size.find("SIZE 4 4 4\n"), 11);
+  expectError(write("no_size.pcd", no_size), "SIZE");
+  std::string short_type = header("1", "1", "1", "ascii") + "0 0 1\n";
+  short_type.replace(short_type.find("TYPE F F F"), 10, "TYPE F F");
+  expectError(write("short_type.pcd", short_type), "TYPE");
+  // A clean header with a comment and CR LF line ends still reads.
+  std::string crlf = "# a comment\r\n" + header("1", "1", "1", "ascii") + "0 0 1\n";
+  EXPECT_EQ(readPcd(write("crlf.pcd", crlf)).size(), 1u);
+}
+
 TEST_F(PcdHeaderLimitsTest, CompressedSizesMustMatchTheHeader) {
   // One point (12 bytes uncompressed), but the body claims 0xffffffff uncompressed bytes.
   std::string body(8, '\0');
