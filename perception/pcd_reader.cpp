@@ -93,8 +93,17 @@ void checkBodySize(const std::string& path, const PcdHeader& header) {
   const long available = body < 0 ? 0 : static_cast<long>(file.tellg() - body);
   if (count.empty()) count.assign(size.size(), 1);
   long point_size = 0;
+  // PCL would accept a COUNT of 0 (a field of no bytes) and then trust the body's own size
+  // words; a field has 1, 2, 4 or 8 bytes and at least one element (PCD v0.7).
   for (std::size_t i = 0; i < size.size() && i < count.size(); ++i) {
-    if (size[i] <= 0 || size[i] > 8 || count[i] <= 0 || count[i] > (1L << 20)) return;  // PCL's
+    if (size[i] != 1 && size[i] != 2 && size[i] != 4 && size[i] != 8)
+      throw InputError("SIZE " + std::to_string(size[i]) + " of field " + std::to_string(i) +
+                           " is not 1, 2, 4 or 8",
+                       path, -1, "SIZE");
+    if (count[i] < 1 || count[i] > (1L << 20))
+      throw InputError("COUNT " + std::to_string(count[i]) + " of field " + std::to_string(i) +
+                           " is not in [1, 2^20]",
+                       path, -1, "COUNT");
     point_size += size[i] * count[i];
   }
   if (size.size() != header.fields.size() || count.size() != size.size() || point_size == 0)

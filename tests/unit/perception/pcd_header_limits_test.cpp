@@ -99,6 +99,14 @@ TEST_F(PcdHeaderLimitsTest, CompressedSizesMustMatchTheHeader) {
   std::string body2(reinterpret_cast<const char*>(beyond), sizeof beyond);
   body2 += std::string(1, '\x0b') + std::string(12, '\0');
   expectError(write("beyond.pcd", header("1", "1", "1", "binary_compressed") + body2), "DATA");
+  // A field of COUNT 0 (no bytes) made the size check pass over the body and PCL then
+  // allocated the 4 GB it claims (fuzzing, corpus/pcd/regression_count_zero_compressed.pcd).
+  std::string count0 = header("1", "1", "1", "binary_compressed") + body;
+  count0.replace(count0.find("COUNT 1 1 1"), 11, "COUNT 2 1 0");
+  expectError(write("count0.pcd", count0), "COUNT");
+  std::string size3 = header("1", "1", "1", "ascii") + "0 0 1\n";
+  size3.replace(size3.find("SIZE 4 4 4"), 10, "SIZE 4 3 4");
+  expectError(write("size3.pcd", size3), "SIZE");
   // And correct: one point at the origin.
   const std::uint32_t good[2] = {13, 12};
   std::string body3(reinterpret_cast<const char*>(good), sizeof good);
