@@ -1,6 +1,8 @@
 #include "sepmon/perception/pcd_reader.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -84,8 +86,15 @@ void checkBodySize(const std::string& path, const PcdHeader& header) {
     std::string key;
     tokens >> key;
     std::vector<long>* target = key == "SIZE" ? &size : key == "COUNT" ? &count : nullptr;
-    if (target != nullptr)
-      for (long v; tokens >> v;) target->push_back(v);
+    // Every entry a plain integer: PCL reads "2;" as 2 where a stream stops before it.
+    for (std::string token; target != nullptr && tokens >> token;) {
+      char* end = nullptr;
+      errno = 0;
+      const long v = std::strtol(token.c_str(), &end, 10);
+      if (end == token.c_str() || *end != '\0' || errno == ERANGE)
+        throw InputError(key + " entry '" + token + "' is not an integer", path, -1, key);
+      target->push_back(v);
+    }
     if (key == "DATA") break;
   }
   const std::streamoff body = file.tellg();
@@ -169,6 +178,12 @@ PcdHeader readPcdHeader(const std::string& path) {
     } else if (key == "SIZE") {
       sizes = entries(tokens);
     } else if (key == "TYPE") {
+      std::istringstream copy(tokens.str());
+      std::string skip, type;
+      copy >> skip;
+      while (copy >> type)
+        if (type != "F" && type != "I" && type != "U")
+          throw InputError("TYPE entry '" + type + "' is not F, I or U", path, -1, "TYPE");
       types = entries(tokens);
     } else if (key == "COUNT") {
       counts = entries(tokens);
@@ -228,7 +243,13 @@ void readPcd(const std::string& path, PointCloud& out, std::uint8_t camera_index
   pcl::PCLPointCloud2 cloud;
   // PCL checks the body against the header (sizes, compressed length) and fails on a short
   // file; it reports why on stderr.
-  if (pcl::io::loadPCDFile(path, cloud) < 0)
+  int status = -1;
+  try {
+    status = pcl::io::loadPCDFile(path, cloud);
+  } catch (const std::exception& e) {  // PCL 1.13 indexes some header lines unchecked (.at())
+    throw InputError(std::string("PCL cannot parse the file: ") + e.what(), path, -1, "header");
+  }
+  if (status < 0)
     throw InputError("PCL cannot read the data (truncated or corrupt " + header.data + " body)",
                      path);
   const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;

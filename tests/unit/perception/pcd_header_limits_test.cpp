@@ -82,6 +82,11 @@ TEST_F(PcdHeaderLimitsTest, MalformedHeaderLinesAreRefusedBeforePclReadsThem) {
   std::string short_type = header("1", "1", "1", "ascii") + "0 0 1\n";
   short_type.replace(short_type.find("TYPE F F F"), 10, "TYPE F F");
   expectError(write("short_type.pcd", short_type), "TYPE");
+  // TYPE is F, I or U: PCL 1.13 threw std::out_of_range from its header parser on a TYPE of
+  // '2' (fuzzing, corpus/pcd/regression_type_not_fiu.pcd).
+  std::string type2 = header("1", "1", "1", "ascii") + "0 0 1\n";
+  type2.replace(type2.find("TYPE F F F"), 10, "TYPE 2 F F");
+  expectError(write("type2.pcd", type2), "TYPE");
   // A clean header with a comment and CR LF line ends still reads.
   std::string crlf = "# a comment\r\n" + header("1", "1", "1", "ascii") + "0 0 1\n";
   EXPECT_EQ(readPcd(write("crlf.pcd", crlf)).size(), 1u);
@@ -104,6 +109,9 @@ TEST_F(PcdHeaderLimitsTest, CompressedSizesMustMatchTheHeader) {
   std::string count0 = header("1", "1", "1", "binary_compressed") + body;
   count0.replace(count0.find("COUNT 1 1 1"), 11, "COUNT 2 1 0");
   expectError(write("count0.pcd", count0), "COUNT");
+  std::string semicolon = count0;
+  semicolon.replace(semicolon.find("COUNT 2 1 0"), 11, "COUNT 2; 1 1");
+  expectError(write("semicolon.pcd", semicolon), "COUNT");
   std::string size3 = header("1", "1", "1", "ascii") + "0 0 1\n";
   size3.replace(size3.find("SIZE 4 4 4"), 10, "SIZE 4 3 4");
   expectError(write("size3.pcd", size3), "SIZE");
