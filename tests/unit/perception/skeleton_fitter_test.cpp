@@ -10,7 +10,7 @@
 #include <limits>
 #include <random>
 
-#include "keypoint_test_support.hpp"
+#include "surface_points_support.hpp"
 
 namespace sepmon::perception {
 namespace {
@@ -20,37 +20,7 @@ using geometry::Skeleton;
 
 const Skeleton& body25() { return Skeleton::get(PoseModel::kBody25); }
 
-// Points where the pixel rays (every `stride`-th pixel) of each camera first hit the body's
-// capsules, moved along the ray by the camera's stereo noise sigma_z(z).
-std::vector<Vec3> visibleSurfacePoints(const std::vector<Camera>& rig,
-                                       const std::vector<Vec3>& keypoints, int stride,
-                                       std::mt19937& rng) {
-  const std::vector<bool> valid(keypoints.size(), true);
-  const geometry::HumanCapsules body = geometry::buildHumanCapsules(body25(), keypoints, valid);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<Vec3> points;
-  for (const Camera& cam : rig) {
-    const cv::Mat depth = testing::renderDepth(cam, body25(), keypoints);
-    const Vec3 origin = cam.T_world_camera.translation();
-    for (int row = 0; row < depth.rows; row += stride) {
-      for (int col = 0; col < depth.cols; col += stride) {
-        if (depth.at<float>(row, col) <= 0.0f) continue;
-        const Vec3 dir = pixelRayWorld(cam, Vec2(col, row));
-        double t_hit = std::numeric_limits<double>::infinity();
-        for (const geometry::Capsule& c : body.capsules) {
-          double t0, t1;
-          if (intersectRayCapsule(origin, dir, c, &t0, &t1) && t0 > 0.0)
-            t_hit = std::min(t_hit, t0);
-        }
-        if (!std::isfinite(t_hit)) continue;  // the floor
-        const double z = t_hit * dir.dot(cam.T_world_camera.linear().col(2));
-        t_hit += cam.noise.sigmaZ(z, cam.intrinsics.fx) * g(rng) * t_hit / z;
-        points.push_back(origin + t_hit * dir);
-      }
-    }
-  }
-  return points;
-}
+using testing::visibleSurfacePoints;
 
 TEST(SkeletonFitterTest, TracksAWalkingPersonFromSurfacePointsWithin5cm) {
   // Two cameras on opposite diagonals of the cell, as a fused cloud for fitting needs: each

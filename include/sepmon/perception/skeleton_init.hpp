@@ -1,0 +1,81 @@
+#pragma once
+// Initialisation of the skeleton fitter from a person's points alone (no 2D keypoints): a
+// standing pose scaled to the points' height (anthropometric proportions of the stature),
+// placed at their trunk's centroid, turned to the heading whose rigid robust residual is
+// lowest (the trunk's breadth fixes the axis). The facing sign (and the arms' pose) are
+// ambiguous from the points: each limb's swing and bend are searched rigidly per
+// facing, then every hypothesis is fitted for a few articulated-ICP rounds
+// and the one with the lowest robust residual (plus a penalty per violated anatomical cue:
+// toes, nose and knees forward) wins.
+#include <string>
+#include <vector>
+
+#include "sepmon/common/types.hpp"
+#include "sepmon/geometry/body_model.hpp"
+#include "sepmon/perception/keypoints.hpp"
+#include "sepmon/perception/skeleton_fitter.hpp"
+
+namespace sepmon::perception {
+
+struct SkeletonInitConfig {
+  double floor_z_m = 0.0;        // world height of the floor (world z up)
+  double min_height_m = 0.9;     // points lower than this are no standing person
+  double max_height_m = 2.3;     // ... higher than this neither
+  int min_points = 60;           // fewer points: no initialisation
+  int max_points = 1500;         // the hypotheses are fitted to at most this many points
+  int icp_rounds = 3;            // articulated-ICP rounds per hypothesis
+  double residual_cap_m = 0.05;  // robust score: point distances capped here
+  double cue_penalty_m = 0.01;   // added to the score per violated anatomical cue
+  int yaw_steps = 36;            // headings scored rigidly before the fits
+  int headings = 2;              // the best distinct ones fitted, each in both facings
+};
+
+/// A standing person's keypoints (world frame, m): stature `height_m`, feet on the floor
+/// point `floor_xy` (MidHip above it), facing `yaw_rad` about world z (0 = +x), both arms
+/// flexed forward by `arm_flexion_rad` (0 = hanging). Proportions of the stature after
+/// Drillis & Contini as tabulated in D. A. Winter, "Biomechanics and Motor Control of Human
+/// Movement" (4th ed., 2009), Fig. 4.1; keypoints the table does not place stay invalid.
+/// Source kFitted, covariance (0.05 H)² per axis (a guess, not a measurement).
+void standingPose(const geometry::Skeleton& skeleton, double height_m, const Vec3& floor_point,
+                  double yaw_rad, double arm_flexion_rad, HumanObservation& out);
+
+struct SkeletonInitResult {
+  HumanObservation keypoints;  // the best hypothesis after its fit: SkeletonFitter's init
+  double height_m = 0.0;       // stature estimated from the points
+  double yaw_rad = 0.0;        // facing of the chosen hypothesis before its fit
+  double score_m = 0.0;        // its robust RMS residual plus cue penalties
+  int cue_violations = 0;
+  int hypotheses = 0;       // hypotheses tried
+  std::string description;  // e.g. "yaw 93 deg, arms hanging, 2 of 8 ..."
+};
+
+/// Built once per skeleton; initialise() per (re-)initialisation.
+class SkeletonInitialiser {
+ public:
+  /// `fitter` is the tracking fitter's configuration (the hypotheses are fitted with it,
+  /// icp_rounds rounds each). Throws std::invalid_argument on a bad config.
+  explicit SkeletonInitialiser(const geometry::Skeleton& skeleton, SkeletonInitConfig config = {},
+                               SkeletonFitterConfig fitter = {});
+
+  /// Initialises from `points_world` (one person's points, world frame, z up). Returns false
+  /// (and says why in out.description) when the points cannot be a standing person: too few,
+  /// too low or too high.
+  bool initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out);
+
+  const SkeletonInitConfig& config() const { return config_; }
+
+ private:
+  double robustRms(const HumanObservation& pose);
+  void searchLimbs(double yaw);
+  double score(const HumanObservation& fit, int* violations);
+  geometry::Skeleton skeleton_;
+  SkeletonInitConfig config_;
+  SkeletonFitter fitter_;
+  std::vector<Vec3> points_;  // subsample
+  std::vector<double> base_;  // per point: distance to the body without the limb searched
+  std::vector<geometry::Capsule> limb_caps_;
+  HumanObservation hypothesis_;
+  geometry::HumanCapsules capsules_;
+};
+
+}  // namespace sepmon::perception
