@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,8 @@
 #include <octomap/OcTree.h>
 
 #include "sepmon/common/error.hpp"
+#include "sepmon/geometry/body_model.hpp"
+#include "sepmon/geometry/capsule_distance.hpp"
 
 namespace sepmon::perception {
 namespace {
@@ -344,14 +347,39 @@ bool BackgroundModel::isBackground(const Vec3f& p, std::uint8_t camera) const {
 }
 
 std::size_t BackgroundModel::removeBackground(const PointCloud& in, PointCloud& foreground) const {
+  return removeBackground(in, foreground, nullptr);
+}
+
+std::size_t BackgroundModel::removeBackground(const PointCloud& in, PointCloud& foreground,
+                                              const geometry::HumanCapsules* body) const {
   if (!impl_->ready) throw std::logic_error("BackgroundModel::removeBackground: not ready");
+  // The body's bounding box rejects most background points before the capsule test.
+  Aabb body_box;
+  const bool have_body = body != nullptr && !body->capsules.empty();
+  if (have_body) {
+    body_box.min = Vec3::Constant(std::numeric_limits<double>::infinity());
+    body_box.max = -body_box.min;
+    for (const geometry::Capsule& c : body->capsules) {
+      const Vec3 r = Vec3::Constant(c.radius);
+      body_box.min = body_box.min.cwiseMin(c.a.cwiseMin(c.b) - r);
+      body_box.max = body_box.max.cwiseMax(c.a.cwiseMax(c.b) + r);
+    }
+  }
+  const auto insideBody = [&](const Vec3f& pf) {
+    if (!have_body || !body_box.contains(pf)) return false;
+    const Vec3 p = pf.cast<double>();
+    for (const geometry::Capsule& c : body->capsules)
+      if ((geometry::closestPointOnSegment(p, c.a, c.b) - p).squaredNorm() <= c.radius * c.radius)
+        return true;
+    return false;
+  };
   foreground.clear();
   foreground.resize(in.size());
   std::size_t n = 0, removed = 0;
   for (std::size_t i = 0; i < in.size(); ++i) {
     const Vec3f& p = in.xyz[i];
     if (!PointCloud::isValid(p)) continue;
-    if (impl_->isBackground(p, in.camera[i])) {
+    if (impl_->isBackground(p, in.camera[i]) && !insideBody(p)) {
       ++removed;
       continue;
     }

@@ -11,6 +11,10 @@
 #include "sepmon/perception/camera.hpp"
 #include "sepmon/perception/point_cloud.hpp"
 
+namespace sepmon::geometry {
+struct HumanCapsules;
+}
+
 namespace sepmon::perception {
 
 struct BackgroundConfig {
@@ -63,6 +67,14 @@ class BackgroundModel {
   /// number of valid points removed. Throws std::logic_error before ready(). No allocation
   /// after warm-up.
   std::size_t removeBackground(const PointCloud& in, PointCloud& foreground) const;
+  /// The same, but a point inside one of `body`'s capsules (the person at the observed
+  /// keypoints) stays foreground even where a background voxel's noise band covers it: near
+  /// the floor and the table the depth noise (2 sigma_z = 7 cm along the ray at 3 m) cannot
+  /// separate the feet or a thigh from the surface behind them, the body model can. It only
+  /// ever adds points, so d_cloud can only get smaller (conservative); a wrong skeleton adds
+  /// background points, never removes the person's. Null `body`: removeBackground(in, out).
+  std::size_t removeBackground(const PointCloud& in, PointCloud& foreground,
+                               const geometry::HumanCapsules* body) const;
 
  private:
   struct Impl;

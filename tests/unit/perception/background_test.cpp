@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sepmon/common/error.hpp"
+#include "sepmon/geometry/body_model.hpp"
 
 namespace sepmon::perception {
 namespace {
@@ -169,6 +170,42 @@ TEST(BackgroundModelTest, DepthNoiseAlongTheViewingRayIsBackground) {
   EXPECT_EQ(model.removeBackground(probe, fg), 1u);
   ASSERT_EQ(fg.size(), 1u);
   EXPECT_EQ(fg.camera[0], kNoCamera);
+}
+
+TEST(BackgroundModelTest, PointsInsideTheObservedBodyStayForeground) {
+  // The wall of the test above: a hand 5 cm in front of it is within the depth noise band
+  // (background by the ray test), but inside the person's hand capsule it stays foreground;
+  // the same point outside every capsule, and the wall itself outside them, are removed.
+  Camera cam;
+  cam.T_world_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  BackgroundConfig config;
+  config.resolution = 0.02;
+  config.learning_frames = 1;
+  config.dilation = 0;
+  BackgroundModel model(config, {cam});
+  PointCloud wall;
+  for (float y = -0.5f; y <= 0.5f; y += 0.01f)
+    for (float z = -0.5f; z <= 0.5f; z += 0.01f) wall.push_back(Vec3f(3.005f, y, z), 0);
+  model.learn(wall);
+  geometry::HumanCapsules body;
+  body.capsules.push_back({Vec3(2.95, 0.0, -0.05), Vec3(2.95, 0.0, 0.05), 0.03});
+  body.segment.push_back(0);
+  PointCloud probe, fg;
+  probe.push_back(Vec3f(2.95f, 0.0f, 0.0f), 0);    // inside the capsule, in the noise band
+  probe.push_back(Vec3f(2.95f, 0.0f, 0.09f), 0);   // 4 cm beyond its end: background
+  probe.push_back(Vec3f(2.95f, 0.02f, 0.0f), 0);   // inside (2 cm from the axis)
+  probe.push_back(Vec3f(2.95f, 0.035f, 0.0f), 0);  // 3.5 cm from the axis: background
+  EXPECT_EQ(model.removeBackground(probe, fg, &body), 2u);
+  ASSERT_EQ(fg.size(), 2u);
+  EXPECT_EQ(fg.xyz[0], probe.xyz[0]);
+  EXPECT_EQ(fg.xyz[1], probe.xyz[2]);
+  // Without a body (or an empty one) it is the plain removal.
+  EXPECT_EQ(model.removeBackground(probe, fg, nullptr), 4u);
+  const geometry::HumanCapsules empty_body;
+  EXPECT_EQ(model.removeBackground(probe, fg, &empty_body), 4u);
+  EXPECT_EQ(model.removeBackground(probe, fg), 4u);
+  // The wall points are all removed: none lies inside the capsule (it ends 2.5 cm before it).
+  EXPECT_EQ(model.removeBackground(wall, fg, &body), wall.size());
 }
 
 TEST(BackgroundModelTest, SavedMapsLoadWithTheSameBackground) {

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
 
+#include "sepmon/geometry/body_model.hpp"
 #include "sepmon/perception/background_model.hpp"
 #include "sepmon/perception/cloud_distance.hpp"
 #include "sepmon/perception/cloud_fusion.hpp"
@@ -25,9 +27,23 @@ constexpr int kLearningFrames = 30;
 constexpr int kLearningStride = 10;
 // Human points lower than this above the floor lie in the floor's noise band: vertical floor
 // noise at the person's 3 m range is sigma_z(3 m) * 0.7 (ray elevation) = 2.4 cm, and the
-// background takes 2 sigma along the ray plus one 2 cm voxel, about 0.07-0.09 m. They are
-// reported, but the >= 95 % criterion applies to the points above the band.
+// background takes 2 sigma along the ray plus one 2 cm voxel, about 0.07-0.09 m. Only the body
+// model (the capsules at the observed keypoints) keeps them; both fractions are reported.
 constexpr double kFloorBand = 0.1;  // m
+
+// The person's capsules at keypoints as the monitor observes them: the true keypoints plus
+// 2 cm per axis (a mean error of 3.2 cm; the observer's measured MPJPE on this scenario is
+// 2.7 cm, docs/keypoints.md). The background keeps the points inside them.
+constexpr double kKeypointSigma = 0.02;  // m per axis
+constexpr int kDraws = 5;
+
+geometry::HumanCapsules observedBody(const sim::SimFrame& frame, std::mt19937& rng) {
+  std::normal_distribution<double> g(0.0, kKeypointSigma);
+  std::vector<Vec3> keypoints = frame.keypoints;
+  for (Vec3& k : keypoints) k += Vec3(g(rng), g(rng), g(rng));
+  return geometry::buildHumanCapsules(geometry::Skeleton::get(geometry::PoseModel::kBody25),
+                                      keypoints, std::vector<bool>(keypoints.size(), true));
+}
 
 // Measured figures go to the XML/JSON test report too (--gtest_output=xml:FILE).
 void record(long frame, const char* what, double value) {
@@ -100,13 +116,17 @@ TEST_F(SimulatedPerceptionTest, FiltersLeaveTheHumanAndAlmostNothingElse) {
   geometry::RobotState state(sim.robot());
   const std::vector<Camera> cams = cameras(*scenario_);
   std::vector<DepthProjector> projectors(cams.begin(), cams.end());
+  std::mt19937 rng(17);
   for (long frame : kFrames) {
     sim.step(frame);
     geometry::forwardKinematics(sim.robot(), state, sim.frame().q);
     filter.update(state);
     const std::vector<int>& human_objects = sim.scene().humanObjects();
-    std::size_t human_visible = 0, human_kept = 0, other_kept = 0, kept = 0;
-    std::size_t robot_visible = 0, robot_kept = 0, raised_visible = 0, raised_kept = 0;
+    std::size_t human_visible = 0, robot_visible = 0, raised_visible = 0;
+    // Per camera: its points not on the robot, in the world frame, with their truth.
+    std::vector<PointCloud> candidates(cams.size());
+    std::vector<std::vector<Truth>> truths(cams.size());
+    std::vector<std::vector<double>> heights(cams.size());
     for (std::size_t c = 0; c < cams.size(); ++c) {
       PointCloud cloud;
       projectors[c].toCameraCloud(sim.frame().depth[c], static_cast<std::uint8_t>(c), true, cloud);
@@ -126,40 +146,71 @@ TEST_F(SimulatedPerceptionTest, FiltersLeaveTheHumanAndAlmostNothingElse) {
           else if (object >= 0)
             truth = Truth::kRobot;
           ASSERT_NE(truth, Truth::kNone) << "a valid depth pixel that hit nothing";
-          const Vec3f p = (cams[c].T_world_camera.cast<float>() * p_cam);
-          const bool remains =
-              !filter.removes(p) && !background_->isBackground(p, static_cast<std::uint8_t>(c));
           // True height of the surface point (noise-free depth along the same ray).
           const double height = (cams[c].T_world_camera *
                                  (p_cam.cast<double>() * (trueDepthAt(z_true, v, u) / p_cam.z())))
                                     .z();
-          const bool raised = truth == Truth::kHuman && height > kFloorBand;
-          raised_visible += raised;
-          raised_kept += raised && remains;
           human_visible += truth == Truth::kHuman;
           robot_visible += truth == Truth::kRobot;
-          robot_kept += remains && truth == Truth::kRobot;
-          human_kept += remains && truth == Truth::kHuman;
-          other_kept += remains && truth != Truth::kHuman;
-          kept += remains;
+          raised_visible += truth == Truth::kHuman && height > kFloorBand;
+          const Vec3f p = (cams[c].T_world_camera.cast<float>() * p_cam);
+          if (filter.removes(p)) continue;
+          candidates[c].push_back(p, static_cast<std::uint8_t>(c));
+          truths[c].push_back(truth);
+          heights[c].push_back(height);
         }
     }
+    // The fractions are means over kDraws draws of the keypoint errors (one draw decides by
+    // chance whether a capsule reaches into the table); the worst draw is reported.
+    std::size_t human_kept = 0, other_kept = 0, kept = 0, robot_kept = 0, raised_kept = 0;
+    double worst_human = 1.0, worst_other = 0.0;
+    for (int draw = 0; draw < kDraws; ++draw) {
+      const geometry::HumanCapsules body = observedBody(sim.frame(), rng);
+      std::size_t draw_human = 0, draw_other = 0, draw_kept = 0;
+      for (std::size_t c = 0; c < cams.size(); ++c) {
+        // The background removal keeps the order of the points it keeps: walk both.
+        PointCloud foreground;
+        background_->removeBackground(candidates[c], foreground, &body);
+        std::size_t j = 0;
+        for (std::size_t i = 0; i < candidates[c].size(); ++i) {
+          const bool remains = j < foreground.size() && foreground.xyz[j] == candidates[c].xyz[i];
+          j += remains;
+          if (!remains) continue;
+          const Truth truth = truths[c][i];
+          raised_kept += truth == Truth::kHuman && heights[c][i] > kFloorBand;
+          robot_kept += truth == Truth::kRobot;
+          draw_human += truth == Truth::kHuman;
+          draw_other += truth != Truth::kHuman;
+          ++draw_kept;
+        }
+        ASSERT_EQ(j, foreground.size());
+      }
+      human_kept += draw_human;
+      other_kept += draw_other;
+      kept += draw_kept;
+      worst_human = std::min(worst_human, double(draw_human) / human_visible);
+      worst_other = std::max(worst_other, double(draw_other) / draw_kept);
+    }
+    human_visible *= kDraws;
+    robot_visible *= kDraws;
+    raised_visible *= kDraws;
     const double human_fraction = double(human_kept) / human_visible;
     const double raised_fraction = double(raised_kept) / raised_visible;
     const double other_fraction = double(other_kept) / kept;
     std::printf(
         "frame %ld: human kept %zu/%zu (%.2f %%; above the %.2f m floor band %.2f %%), "
         "robot kept %zu/%zu, non-human share of the remaining points %.3f %% "
-        "(d_true %.3f m)\n",
+        "(worst of %d draws: human %.2f %%, non-human %.3f %%; d_true %.3f m)\n",
         frame, human_kept, human_visible, 100 * human_fraction, kFloorBand, 100 * raised_fraction,
-        robot_kept, robot_visible, 100 * other_fraction, sim.frame().distance.distance);
+        robot_kept, robot_visible, 100 * other_fraction, kDraws, 100 * worst_human,
+        100 * worst_other, sim.frame().distance.distance);
     record(frame, "human_kept_pct", 100 * human_fraction);
     record(frame, "human_kept_above_floor_band_pct", 100 * raised_fraction);
     record(frame, "non_human_share_pct", 100 * other_fraction);
     record(frame, "robot_kept_pct", 100.0 * robot_kept / robot_visible);
     ASSERT_GT(human_visible, 2000u) << frame;   // the person is in view
-    EXPECT_GE(raised_fraction, 0.95) << frame;  // >= 95 % of the separable human points
-    EXPECT_GE(human_fraction, 0.90) << frame;   // feet in the floor band included
+    EXPECT_GE(human_fraction, 0.95) << frame;   // >= 95 % of the visible human points
+    EXPECT_GE(raised_fraction, 0.95) << frame;  // ... and of those above the floor band
     EXPECT_LT(other_fraction, 0.01) << frame;   // < 1 % robot or background points
     EXPECT_LT(double(robot_kept) / robot_visible, 0.001) << frame;
   }
@@ -177,12 +228,14 @@ TEST_F(SimulatedPerceptionTest, CloudDistanceIsWithinThreeCentimetresOrSmaller) 
   PointCloud foreground;
   ClusterResult clusters;
   CloudDistanceResult result;
+  std::mt19937 rng(23);
   for (long frame : kFrames) {
     sim.step(frame);
     geometry::forwardKinematics(sim.robot(), state, sim.frame().q);
     fuser.fuse(sim.frame().depth, fused);
     filter.apply(state, fused.cloud);
-    background_->removeBackground(fused.cloud, foreground);
+    const geometry::HumanCapsules body = observedBody(sim.frame(), rng);
+    background_->removeBackground(fused.cloud, foreground, &body);
     clusterer.extract(foreground, clusters);
     const DepthViews views{&cams, &sim.frame().depth};
     distance.compute(state, clusters.objects, result, &views);
