@@ -150,6 +150,7 @@ PcdHeader readPcdHeader(const std::string& path) {
   PcdHeader h;
   bool has_points = false, has_width = false, has_height = false;
   long sizes = -1, types = -1, counts = -1;  // entries of SIZE, TYPE, COUNT (-1: no line)
+  std::set<std::string> seen;
   const auto entries = [](std::istringstream& tokens) {
     long n = 0;
     for (std::string t; tokens >> t;) ++n;
@@ -171,6 +172,10 @@ PcdHeader readPcdHeader(const std::string& path) {
     std::istringstream tokens(line);
     std::string key;
     tokens >> key;
+    // A key given twice is read differently by PCL (the last wins per key) and by us.
+    if (!seen.insert(key).second)
+      throw InputError("header key '" + key + "' repeated on line " + std::to_string(n + 1), path,
+                       -1, "header");
     if (key == "VERSION") {
       tokens >> h.version;
     } else if (key == "FIELDS") {
@@ -268,7 +273,18 @@ void readPcd(const std::string& path, PointCloud& out, std::uint8_t camera_index
       throw InputError(std::string("field '") + names[a] + "' must be float (F 4 or F 8)", path, -1,
                        "TYPE");
     xyz[a] = {it->offset, it->datatype};
+    // PCL derives the offsets from the header; a header it reads differently from ours (a
+    // repeated SIZE or COUNT line, found by fuzzing) must not send a read past the point.
+    const std::uint32_t bytes = it->datatype == pcl::PCLPointField::FLOAT32 ? 4 : 8;
+    if (static_cast<std::uint64_t>(it->offset) + bytes > cloud.point_step)
+      throw InputError(std::string("field '") + names[a] + "' lies beyond the point's " +
+                           std::to_string(cloud.point_step) + " bytes",
+                       path, -1, "SIZE");
   }
+  if (static_cast<std::uint64_t>(cloud.row_step) * cloud.height > cloud.data.size() ||
+      static_cast<std::uint64_t>(cloud.point_step) * cloud.width > cloud.row_step)
+    throw InputError("the data holds fewer bytes than its rows need (corrupt header)", path, -1,
+                     "DATA");
   const bool organised = cloud.height > 1;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   out.clear();

@@ -87,6 +87,10 @@ TEST_F(PcdHeaderLimitsTest, MalformedHeaderLinesAreRefusedBeforePclReadsThem) {
   std::string type2 = header("1", "1", "1", "ascii") + "0 0 1\n";
   type2.replace(type2.find("TYPE F F F"), 10, "TYPE 2 F F");
   expectError(write("type2.pcd", type2), "TYPE");
+  // Each key once: PCL takes the last of repeated lines, the size check the first.
+  std::string twice = header("1", "1", "1", "ascii") + "0 0 1\n";
+  twice.insert(twice.find("WIDTH"), "COUNT 1 1 1\n");
+  expectError(write("twice.pcd", twice), "header");
   // A clean header with a comment and CR LF line ends still reads.
   std::string crlf = "# a comment\r\n" + header("1", "1", "1", "ascii") + "0 0 1\n";
   EXPECT_EQ(readPcd(write("crlf.pcd", crlf)).size(), 1u);
@@ -123,6 +127,25 @@ TEST_F(PcdHeaderLimitsTest, CompressedSizesMustMatchTheHeader) {
       readPcd(write("good.pcd", header("1", "1", "1", "binary_compressed") + body3));
   ASSERT_EQ(cloud.size(), 1u);
   EXPECT_EQ(cloud.xyz[0], Vec3f::Zero());
+}
+
+TEST_F(PcdHeaderLimitsTest, EveryFuzzingRegressionSeedIsAnInputErrorNamingTheFile) {
+  // The inputs that crashed the reader while fuzzing (tests/fuzz/corpus/pcd/regression_*),
+  // e.g. repeated SIZE/COUNT lines that PCL reads differently from our header check, which
+  // sent a field read past the end of a point (AddressSanitizer: heap-buffer-overflow).
+  const fs::path corpus = fs::path(SEPMON_SOURCE_DIR) / "tests/fuzz/corpus/pcd";
+  int seeds = 0;
+  for (const fs::directory_entry& e : fs::directory_iterator(corpus)) {
+    if (e.path().filename().string().rfind("regression_", 0) != 0) continue;
+    ++seeds;
+    try {
+      readPcd(e.path().string());
+      ADD_FAILURE() << "no error for " << e.path();
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.file(), e.path().string());
+    }
+  }
+  EXPECT_GE(seeds, 9);
 }
 
 }  // namespace
