@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
 """Keypoint errors of `sepmon keypoints` output against a simulated recording's ground truth
-(groundtruth/keypoints.csv): MPJPE, errors > 10 cm, coverage of the 95 % ellipsoid of the Type A
-covariance and the mean normalised squared error (3 when honest), over every valid keypoint and
-per source (fused, triangulated, constrained, lifted, ...). Standard library only.
+(groundtruth/keypoints.csv): MPJPE, errors > 10 cm, coverage of the 95 % ellipsoid and the mean
+normalised squared error (NSE, 3 when honest) of the Type A covariance and of Type A + B
+(`cov_combined`, what the PMU takes), the RMS error per axis against the mean Type B sigma, over
+every valid keypoint and per source (fused, triangulated, constrained, lifted, ...), or per
+keypoint with --by-keypoint. --from FRAME skips the frames before it (e.g. the Type B warm-up).
+Standard library only.
 
-usage: scripts/keypoint_errors.py RECORDING KEYPOINTS.jsonl"""
+usage: scripts/keypoint_errors.py RECORDING KEYPOINTS.jsonl [--by-keypoint] [--from FRAME]"""
 import csv
 import json
 import math
@@ -31,41 +34,60 @@ def solve3(a, b):
 
 
 def summary(name, rows):
-    errs = [e for e, _ in rows]
-    nses = [n for _, n in rows]
-    inside = sum(n <= CHI2_3_95 for n in nses) / len(rows)
-    print(f"| {name} | {len(rows)} | {1e3 * statistics.mean(errs):.1f} "
+    """rows: (|e|, NSE Type A, NSE Type A + B, |e|^2 / 3, sigma_B)."""
+    n = len(rows)
+    errs = [r[0] for r in rows]
+    cover_a = sum(r[1] <= CHI2_3_95 for r in rows) / n
+    cover_ab = sum(r[2] <= CHI2_3_95 for r in rows) / n
+    rms = math.sqrt(statistics.mean(r[3] for r in rows))
+    sigma_b = math.sqrt(statistics.mean(r[4] ** 2 for r in rows))
+    print(f"| {name} | {n} | {1e3 * statistics.mean(errs):.1f} "
           f"({1e3 * statistics.median(errs):.1f}) | {sum(e > 0.1 for e in errs)} | "
-          f"{inside:.3f} | {statistics.mean(nses):.1f} |")
+          f"{cover_a:.3f} | {statistics.mean(r[1] for r in rows):.1f} | {cover_ab:.3f} | "
+          f"{statistics.mean(r[2] for r in rows):.1f} | {1e3 * rms:.1f} | {1e3 * sigma_b:.1f} |")
 
 
 def main():
-    if len(sys.argv) != 3:
+    args = sys.argv[1:]
+    by_keypoint = "--by-keypoint" in args
+    args = [a for a in args if a != "--by-keypoint"]
+    first = 0
+    if "--from" in args:
+        i = args.index("--from")
+        first = int(args[i + 1])
+        del args[i:i + 2]
+    if len(args) != 2:
         sys.exit(__doc__)
-    rec, out = sys.argv[1], sys.argv[2]
+    rec, out = args
     truth = {}
     with open(rec + "/groundtruth/keypoints.csv") as f:
         for r in csv.DictReader(f):
             truth[(int(r["frame"]), int(r["keypoint"]))] = [float(r[c]) for c in "xyz"]
-    rows, by_source = [], {}
+    rows, groups = [], {}
     with open(out) as f:
         for line in f:
             j = json.loads(line)
+            if j["frame"] < first:
+                continue
             for k, kp in enumerate(j["keypoints"]):
                 if not kp["valid"]:
                     continue
                 e = [a - b for a, b in zip(kp["p"], truth[(j["frame"], k)])]
+                combined = kp.get("cov_combined", kp["cov"])
                 row = (math.sqrt(sum(v * v for v in e)),
-                       sum(a * b for a, b in zip(e, solve3(kp["cov"], e))))
+                       sum(a * b for a, b in zip(e, solve3(kp["cov"], e))),
+                       sum(a * b for a, b in zip(e, solve3(combined, e))),
+                       sum(v * v for v in e) / 3.0, kp.get("sigma_b", 0.0))
                 rows.append(row)
-                by_source.setdefault(kp["source"], []).append(row)
+                groups.setdefault(kp["name"] if by_keypoint else kp["source"], []).append(row)
     if not rows:
         sys.exit("no valid keypoint")
-    print("| keypoints | n | MPJPE mm (median) | > 10 cm | 95 % coverage | mean NSE |")
-    print("|---|---|---|---|---|---|")
+    print("| keypoints | n | MPJPE mm (median) | > 10 cm | 95 % coverage, A | mean NSE, A "
+          "| 95 % coverage, A + B | mean NSE, A + B | RMS error per axis mm | Type B sigma mm |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     summary("all", rows)
-    for source in sorted(by_source):
-        summary(source, by_source[source])
+    for key in sorted(groups):
+        summary(key, groups[key])
 
 
 main()
