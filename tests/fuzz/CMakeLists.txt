@@ -53,9 +53,11 @@ sepmon_add_fuzzer(openpose SOURCES openpose_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(rig SOURCES rig_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(scenario SOURCES scenario_fuzzer.cpp LIBS sepmon_fuzz_parsers)
 sepmon_add_fuzzer(joint_states SOURCES joint_states_fuzzer.cpp LIBS sepmon_fuzz_parsers)
-# The PCD reader alone (PCL io inside): instrumenting all of sepmon_perception takes too long.
+# The PCD reader alone (its own parser; PCL only writes, and reads as a test reference):
+# instrumenting all of sepmon_perception takes too long.
 find_package(PCL REQUIRED COMPONENTS common io filters)
 add_library(sepmon_fuzz_pcd STATIC ${sepmon_root}/perception/pcd_reader.cpp
+  ${sepmon_root}/perception/pcd_layout.cpp
   ${sepmon_root}/perception/cloud_fusion.cpp ${sepmon_root}/perception/depth_to_cloud.cpp
   ${sepmon_root}/perception/crop_voxel.cpp ${sepmon_root}/perception/pixel_projection.cpp)
 target_link_libraries(sepmon_fuzz_pcd PUBLIC ${PCL_LIBRARIES} opencv_core TBB::tbb)

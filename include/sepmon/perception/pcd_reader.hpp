@@ -1,7 +1,8 @@
 #pragma once
 // PCD files (ASCII, binary, binary_compressed; organised or not) and PCD sequences
 // root/clouds/<frame:06d>.pcd (fused, world frame) or root/clouds/<camera>/<frame:06d>.pcd
-// (per camera, camera frame). PCL does the parsing inside pcd_reader.cpp.
+// (per camera, camera frame). sepmon parses the files itself (pcd_layout.cpp): PCL 1.13's
+// reader crashed or over-allocated on malformed files while fuzzing; PCL writes them.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -15,7 +16,7 @@ namespace sepmon::perception {
 
 enum class PcdFormat { kAscii, kBinary, kBinaryCompressed };
 
-/// The header fields of a PCD file, read by sepmon itself (independently of PCL).
+/// The header fields of a PCD file.
 struct PcdHeader {
   std::string version;
   std::vector<std::string> fields;
@@ -31,6 +32,11 @@ PcdHeader readPcdHeader(const std::string& path);
 /// the file on a missing, truncated or corrupt file, or one without x, y, z.
 void readPcd(const std::string& path, PointCloud& out, std::uint8_t camera_index = kNoCamera);
 PointCloud readPcd(const std::string& path, std::uint8_t camera_index = kNoCamera);
+/// The same points as PCL's pcl::io::loadPCDFile reads them (x, y, z as PointXYZ); for tests
+/// that check sepmon's own reader against PCL on well-formed files. Throws InputError when PCL
+/// cannot read the file.
+void readPcdPclReference(const std::string& path, PointCloud& out,
+                         std::uint8_t camera_index = kNoCamera);
 
 /// Writes x, y, z (float) with the cloud's organisation. Throws std::runtime_error on failure.
 void writePcd(const std::string& path, const PointCloud& cloud, PcdFormat format);

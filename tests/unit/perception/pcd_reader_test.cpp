@@ -81,6 +81,95 @@ TEST(PcdReaderTest, LoadsPclsTestCloudsWithTheirHeaderPointCounts) {
   EXPECT_EQ(h.data, "binary_compressed");
 }
 
+// Bitwise equal clouds (NaN where the other has NaN), same layout.
+void expectSameCloud(const PointCloud& a, const PointCloud& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  EXPECT_EQ(a.width, b.width) << what;
+  EXPECT_EQ(a.height, b.height) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(PointCloud::isValid(a.xyz[i]), PointCloud::isValid(b.xyz[i])) << what << " " << i;
+    if (PointCloud::isValid(a.xyz[i])) {
+      ASSERT_EQ(a.xyz[i], b.xyz[i]) << what << " " << i;
+    }
+  }
+}
+
+TEST(PcdReaderTest, ReadsPclsTestCloudsExactlyAsPclDoes) {
+  if (!fs::exists(kPclData)) GTEST_SKIP() << "../shared/data/pcl is absent: " << kPclData;
+  for (const char* name : {"bun0.pcd", "milk.pcd", "table_scene_mug_stereo_textured.pcd"}) {
+    const std::string file = (kPclData / name).string();
+    PointCloud ours, pcl;
+    readPcd(file, ours, 2);
+    readPcdPclReference(file, pcl, 2);
+    expectSameCloud(ours, pcl, name);
+  }
+}
+
+// LZF data made of literal runs only (at most 32 bytes each): valid input for any decoder.
+std::string lzfLiterals(const std::string& bytes) {
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 32) {
+    const std::size_t n = std::min<std::size_t>(32, bytes.size() - i);
+    out += static_cast<char>(n - 1);
+    out += bytes.substr(i, n);
+  }
+  return out;
+}
+
+TEST(PcdReaderTest, FindsXyzAmongOtherFieldsInEveryFormatAsPclDoes) {
+  // Fields before, between and after x, y, z, one with COUNT 3: the offsets differ between
+  // binary (point after point) and binary_compressed (field after field). (Float z: PCL's
+  // conversion to PointXYZ leaves a double field at 0; ReadsDoubleCoordinates covers F 8.)
+  TempDir dir;
+  const int n = 7;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<float> intensity(n), x(n), y(n), normal(3 * n);
+  std::vector<float> z(n);
+  std::vector<std::uint8_t> label(n);
+  for (int i = 0; i < n; ++i) {
+    intensity[i] = u(rng), x[i] = u(rng), y[i] = u(rng), z[i] = u(rng), label[i] = i;
+    for (int k = 0; k < 3; ++k) normal[3 * i + k] = u(rng);
+  }
+  const std::string header =
+      "VERSION 0.7\nFIELDS intensity x normal y z label\nSIZE 4 4 4 4 4 1\n"
+      "TYPE F F F F F U\nCOUNT 1 1 3 1 1 1\nWIDTH " +
+      std::to_string(n) + "\nHEIGHT 1\nPOINTS " + std::to_string(n) + "\nDATA ";
+  const auto bytes = [](const void* p, std::size_t size) {
+    return std::string(static_cast<const char*>(p), size);
+  };
+  std::string binary, by_field;
+  for (int i = 0; i < n; ++i)
+    binary += bytes(&intensity[i], 4) + bytes(&x[i], 4) + bytes(&normal[3 * i], 12) +
+              bytes(&y[i], 4) + bytes(&z[i], 4) + bytes(&label[i], 1);
+  by_field = bytes(intensity.data(), 4 * n) + bytes(x.data(), 4 * n) +
+             bytes(normal.data(), 12 * n) + bytes(y.data(), 4 * n) + bytes(z.data(), 4 * n) +
+             bytes(label.data(), n);
+  const std::string packed = lzfLiterals(by_field);
+  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(packed.size()),
+                                  static_cast<std::uint32_t>(by_field.size())};
+  std::ostringstream ascii;
+  ascii.precision(17);
+  for (int i = 0; i < n; ++i)
+    ascii << intensity[i] << " " << x[i] << " " << normal[3 * i] << " " << normal[3 * i + 1] << " "
+          << normal[3 * i + 2] << " " << y[i] << " " << z[i] << " " << int(label[i]) << "\n";
+  const std::pair<const char*, std::string> files[] = {
+      {"ascii", header + "ascii\n" + ascii.str()},
+      {"binary", header + "binary\n" + binary},
+      {"binary_compressed", header + "binary_compressed\n" + bytes(sizes, 8) + packed}};
+  for (const auto& [format, content] : files) {
+    const fs::path file = dir.path() / (std::string(format) + ".pcd");
+    std::ofstream(file, std::ios::binary) << content;
+    PointCloud ours, pcl;
+    readPcd(file.string(), ours);
+    readPcdPclReference(file.string(), pcl);
+    expectSameCloud(ours, pcl, format);
+    ASSERT_EQ(ours.size(), static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i)
+      EXPECT_EQ(ours.xyz[i], Vec3f(x[i], y[i], z[i])) << format << " " << i;
+  }
+}
+
 PointCloud cloudWithNan(bool organised) {
   PointCloud c;
   std::mt19937 rng(5);
