@@ -138,22 +138,35 @@ TEST(BackgroundModelTest, DilationCoversOneVoxelAroundTheBackground) {
   EXPECT_FALSE(model.isBackground(Vec3f(0.05f, -0.11f, 0.05f)));
 }
 
-TEST(BackgroundModelTest, DepthNoiseAlongTheViewingRayIsBackground) {
-  // A wall x = 3 seen by a camera at the origin looking along +x: sigma_z(3 m) =
-  // 9 * 0.08 / (424 * 0.05) = 34 mm; ray_sigmas 2 -> 68 mm along the ray (|ray| = 1 on the
-  // axis).
+// A wall x = 3.005 seen by a camera at the origin looking along +x (camera z = world x),
+// learned from one frame, without dilation: only the ray test widens it.
+struct WallScene {
   Camera cam;
-  cam.T_world_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // camera z = world x
+  PointCloud wall;
+  BackgroundModel model;
+};
+
+WallScene wallScene() {
+  Camera cam;
+  cam.T_world_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   BackgroundConfig config;
   config.resolution = 0.02;
   config.learning_frames = 1;
   config.dilation = 0;
   config.ray_sigmas = 2.0;
-  BackgroundModel model(config, {cam});
-  PointCloud wall;
+  WallScene scene{cam, {}, BackgroundModel(config, {cam})};
   for (float y = -0.5f; y <= 0.5f; y += 0.01f)
-    for (float z = -0.5f; z <= 0.5f; z += 0.01f) wall.push_back(Vec3f(3.005f, y, z), 0);
-  model.learn(wall);
+    for (float z = -0.5f; z <= 0.5f; z += 0.01f) scene.wall.push_back(Vec3f(3.005f, y, z), 0);
+  scene.model.learn(scene.wall);
+  return scene;
+}
+
+TEST(BackgroundModelTest, DepthNoiseAlongTheViewingRayIsBackground) {
+  // sigma_z(3 m) = 9 * 0.08 / (424 * 0.05) = 34 mm; ray_sigmas 2 -> 68 mm along the ray
+  // (|ray| = 1 on the axis).
+  const WallScene scene = wallScene();
+  const Camera& cam = scene.cam;
+  const BackgroundModel& model = scene.model;
   const double sigma = cam.noise.sigmaZ(3.0, cam.intrinsics.fx);
   ASSERT_NEAR(sigma, 0.034, 0.001);
   // In front of the wall on the axis: 5 cm (1.5 sigma) is noise, 10 cm (3 sigma) is not.
@@ -176,17 +189,9 @@ TEST(BackgroundModelTest, PointsInsideTheObservedBodyStayForeground) {
   // The wall of the test above: a hand 5 cm in front of it is within the depth noise band
   // (background by the ray test), but inside the person's hand capsule it stays foreground;
   // the same point outside every capsule, and the wall itself outside them, are removed.
-  Camera cam;
-  cam.T_world_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-  BackgroundConfig config;
-  config.resolution = 0.02;
-  config.learning_frames = 1;
-  config.dilation = 0;
-  BackgroundModel model(config, {cam});
-  PointCloud wall;
-  for (float y = -0.5f; y <= 0.5f; y += 0.01f)
-    for (float z = -0.5f; z <= 0.5f; z += 0.01f) wall.push_back(Vec3f(3.005f, y, z), 0);
-  model.learn(wall);
+  const WallScene scene = wallScene();
+  const BackgroundModel& model = scene.model;
+  const PointCloud& wall = scene.wall;
   geometry::HumanCapsules body;
   body.capsules.push_back({Vec3(2.95, 0.0, -0.05), Vec3(2.95, 0.0, 0.05), 0.03});
   body.segment.push_back(0);
