@@ -88,6 +88,10 @@ SkeletonFitterConfig hypothesisConfig(SkeletonFitterConfig c, const SkeletonInit
   c.hidden_sigma_m = std::max(c.hidden_sigma_m, 0.05);
   c.max_point_distance_m = std::max(c.max_point_distance_m, 0.15);
   c.constant_velocity = false;
+  // The bones keep the stature's proportions: the tracking fitter takes its lengths from the
+  // init, and a few loose rounds on partial, noisy points would stretch them anywhere.
+  c.length_sigma_m = std::min(c.length_sigma_m, 0.005);
+  c.symmetry_sigma_m = std::min(c.symmetry_sigma_m, 0.005);
   return c;
 }
 }  // namespace
@@ -98,8 +102,8 @@ SkeletonInitialiser::SkeletonInitialiser(const geometry::Skeleton& skeleton,
   const SkeletonInitConfig& c = config_;
   if (!std::isfinite(c.floor_z_m) || !(c.min_height_m > 0.0) ||
       !(c.max_height_m > c.min_height_m) || c.min_points < 1 || c.max_points < c.min_points ||
-      c.icp_rounds < 1 || !(c.residual_cap_m > 0.0) || !(c.cue_penalty_m >= 0.0) ||
-      c.yaw_steps < 4 || c.headings < 1)
+      c.icp_rounds < 1 || !(c.residual_cap_m > 0.0) || !(c.max_foot_height_m > 0.0) ||
+      !(c.cue_penalty_m >= 0.0) || c.yaw_steps < 4 || c.headings < 1)
     throw std::invalid_argument("SkeletonInitialiser: invalid SkeletonInitConfig");
 }
 
@@ -268,6 +272,18 @@ bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
   const std::size_t top = static_cast<std::size_t>(0.99 * static_cast<double>(z.size() - 1));
   std::nth_element(z.begin(), z.begin() + static_cast<long>(top), z.end());
   const double H = z[top] - c.floor_z_m;
+  // A whole person stands on the floor: the lowest points (1st percentile) near it. A body
+  // seen only in part (entering the view, behind an obstacle) is no standing pose to start
+  // from.
+  const std::size_t bottom = static_cast<std::size_t>(0.01 * static_cast<double>(z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + static_cast<long>(bottom), z.end());
+  const double feet = z[bottom] - c.floor_z_m;
+  if (feet > c.max_foot_height_m) {
+    std::ostringstream os;
+    os << "lowest points " << feet << " m above the floor: not a whole standing person";
+    out.description = os.str();
+    return false;
+  }
   if (H < c.min_height_m || H > c.max_height_m) {
     std::ostringstream os;
     os << "points " << H << " m high: no standing person (" << c.min_height_m << "–"

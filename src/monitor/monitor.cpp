@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "sepmon/geometry/human_robot_distance.hpp"
+#include "sepmon/monitor/fitted_observer.hpp"
 #include "sepmon/monitor/human_observer.hpp"
 #include "sepmon/monitor/missing_segments.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
@@ -32,6 +33,7 @@ struct Monitor::Impl {
         state(model),
         previous(model),
         fuser(rig.cameras, config.filter),
+        prepared_filter(config.filter),
         self_filter(model, config.self_filter),
         background(config.background_map.empty() ? perception::BackgroundModel(config.background)
                                                  : perception::BackgroundModel::load(
@@ -39,6 +41,7 @@ struct Monitor::Impl {
         clusterer(config.clusters),
         cloud_distance(model),
         observer(rig.cameras, skeleton, humanObserverConfig(config)),
+        fitted(skeleton, config),
         conservation(skeleton, config.conservation),
         pmu(model, config.pmu),
         exact(model, geometry::RobotGeometry::kCollision),
@@ -63,11 +66,13 @@ struct Monitor::Impl {
   VecX sigma_q;
 
   perception::CloudFuser fuser;
+  perception::CloudFilter prepared_filter;  // for FrameInput::cloud
   perception::RobotSelfFilter self_filter;
   perception::BackgroundModel background;
   perception::HumanClusterer clusterer;
   perception::CloudDistance cloud_distance;
   HumanObserver observer;
+  FittedObserver fitted;  // keypoints source fitted (or auto without OpenPose input)
   perception::ConservationEstimator conservation;
   PmuEngine pmu;
   geometry::DistanceEngine exact, envelope;
@@ -90,6 +95,8 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   const Clock::time_point t0 = Clock::now();
   checked = input;  // cv::Mat headers only: images are shared, not copied
   const FrameInput& in = checked;
+  // A prepared cloud (PCD input) replaces the depth images: their absence is no fault.
+  const bool prepared_cloud = in.cloud != nullptr || !in.cloud_fault.empty();
   out = FrameRecord{};
   out.frame = in.frame;
   out.t = in.t;
@@ -136,7 +143,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
         cam.depth_fault = std::string("depth: ") + e.what();
       }
     }
-    if (rig.cameras[c].has_depth && !cam.depth_ok) {
+    if (rig.cameras[c].has_depth && !cam.depth_ok && !prepared_cloud) {
       faults.push_back(name + ": no depth (" +
                        (cam.depth_fault.empty() ? std::string("missing") : cam.depth_fault) + ")");
       ev.cameras_ok = false;
@@ -158,15 +165,31 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
     depth[c] = cam.depth_ok ? cam.depth : cv::Mat();
   }
   if (!in.keypoints3d_fault.empty()) faults.push_back(in.keypoints3d_fault), ev.input_ok = false;
+  if (!in.cloud_fault.empty()) faults.push_back(in.cloud_fault), ev.cameras_ok = false;
+  if (in.cloud && !in.cloud->complete()) {
+    ev.cameras_ok = false;
+    const auto& status = in.cloud->status;
+    if (status.size() != rig.cameras.size()) faults.push_back("the frame's cloud is missing");
+    for (std::size_t c = 0; c < status.size() && status.size() == rig.cameras.size(); ++c)
+      if (status[c] == perception::CameraFrameStatus::kMissing)
+        faults.push_back(rig.cameras[c].name + ": missing from the frame's cloud");
+  }
 
   // Perception: fused cloud without the robot.
   const Clock::time_point t_perception = Clock::now();
   bool have_cloud = false;
   if (config.evidence.use_cloud && robot_ok) {
     try {
-      fuser.fuse(depth, fused);
-      self_filter.apply(state, fused.cloud);
-      have_cloud = true;
+      if (in.cloud) {  // cropped and voxelised as fused clouds are (idempotent on those)
+        prepared_filter.apply(in.cloud->cloud, fused.cloud);
+        fused.status = in.cloud->status;
+      } else if (!prepared_cloud) {
+        fuser.fuse(depth, fused);
+      }
+      if (in.cloud || !prepared_cloud) {
+        self_filter.apply(state, fused.cloud);
+        have_cloud = true;
+      }
     } catch (const std::exception& e) {
       faults.push_back(std::string("depth: ") + e.what());
       ev.input_ok = false;
@@ -176,27 +199,38 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
 
   // Keypoints of the person of interest (Type A).
   const Clock::time_point t_keypoints = Clock::now();
-  try {
-    observer.observe(in, observation, faults, &conservation);
-  } catch (const std::exception& e) {
-    faults.push_back(std::string("keypoints: ") + e.what());
-    ev.input_ok = false;
+  const bool fit_keypoints = usesSkeletonFitter(config.keypoint_source, in);
+  auto personObserved = [&] {
+    out.person = observation.person_index;
+    out.person_reason = observation.selection_reason;
+    out.keypoints_total = observation.numKeypoints();
+    out.keypoints_valid = observation.numValid();
+    if (out.keypoints_valid < config.evidence.min_valid_keypoints) {
+      ev.person_found = false;
+      faults.push_back("no person observed (" + std::to_string(out.keypoints_valid) +
+                       " valid keypoints; " + observation.selection_reason + ")");
+    }
+  };
+  if (fit_keypoints) {  // fitted after background removal and clustering, below
     observation.reset(skeleton.model(), skeleton.numKeypoints());
-  }
-  out.person = observation.person_index;
-  out.person_reason = observation.selection_reason;
-  out.keypoints_total = observation.numKeypoints();
-  out.keypoints_valid = observation.numValid();
-  if (out.keypoints_valid < config.evidence.min_valid_keypoints) {
-    ev.person_found = false;
-    faults.push_back("no person observed (" + std::to_string(out.keypoints_valid) +
-                     " valid keypoints; " + observation.selection_reason + ")");
+    observation.selection_reason = "fitted: no foreground yet (background model learning)";
+    if (!have_cloud) fitted.reset(), observation.selection_reason = "fitted: no cloud";
+  } else {
+    try {
+      observer.observe(in, observation, faults, &conservation);
+    } catch (const std::exception& e) {
+      faults.push_back(std::string("keypoints: ") + e.what());
+      ev.input_ok = false;
+      observation.reset(skeleton.model(), skeleton.numKeypoints());
+    }
+    personObserved();
   }
   times.keypoints = msSince(t_keypoints);
 
   // Background: learned from the first frames without the person's neighbourhood.
-  const geometry::HumanCapsules capsules =
+  geometry::HumanCapsules capsules =
       geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid);
+  double fit_ms = 0.0;
   if (have_cloud) {
     const Clock::time_point t_background = Clock::now();
     if (!background.ready()) {
@@ -210,14 +244,24 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
     } else {
       background.removeBackground(fused.cloud, foreground);
       clusterer.extract(foreground, clusters);
+      if (fit_keypoints) {
+        const Clock::time_point t_fit = Clock::now();
+        fitted.observe(foreground, clusters, observation, faults);
+        geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid, capsules);
+        fit_ms = msSince(t_fit);
+        times.keypoints += fit_ms;
+      }
       // With the depth images, d_cloud also counts the space hidden behind the visible points
-      // that no camera sees through (a hand behind the forearm): conservative.
+      // that no camera sees through (a hand behind the forearm): conservative. A prepared
+      // cloud has no images: visible points only.
       const perception::DepthViews views{&rig.cameras, &depth};
-      cloud_distance.compute(state, clusters.objects, cloud, &views);
+      cloud_distance.compute(state, clusters.objects, cloud, in.cloud ? nullptr : &views);
       if (std::isfinite(cloud.d_cloud)) out.d_cloud = std::max(0.0, cloud.d_cloud);
     }
-    times.perception += msSince(t_background);
+    times.perception += msSince(t_background) - fit_ms;
   }
+
+  if (fit_keypoints) personObserved();
 
   // Type B: the conservation of bone lengths adds what the sensor model does not explain.
   if (ev.person_found) conservation.add(observation);

@@ -82,9 +82,15 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
       c.keypoint_source = KeypointSourceKind::kOpenPose2d;
     else if (s == "openpose3d")
       c.keypoint_source = KeypointSourceKind::kOpenPose3d;
+    else if (s == "fitted")
+      c.keypoint_source = KeypointSourceKind::kFitted;
     else
-      m.fail("source", "must be 'auto', 'openpose2d' or 'openpose3d'");
+      m.fail("source", "must be 'auto', 'openpose2d', 'openpose3d' or 'fitted'");
   }
+  c.fitter_init.floor_z_m = m.number("fit_floor_z", c.fitter_init.floor_z_m, -100.0, 100.0);
+  c.fitter.max_points =
+      static_cast<int>(m.integer("fit_max_points", c.fitter.max_points, 50, 1000000));
+  c.fit_lost_rms = m.number("fit_lost_rms", c.fit_lost_rms, 0.005, 1.0);
   c.lifting.keypoint_noise.sigma_px =
       m.number("sigma_px", c.lifting.keypoint_noise.sigma_px, 1e-3, 100.0);
   c.lifting.keypoint_noise.min_confidence =

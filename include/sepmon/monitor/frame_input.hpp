@@ -1,6 +1,7 @@
 #pragma once
 // What the monitor receives for one frame. Every item carries its own fault: a source never
 // throws for one bad frame, it fills the fault and the monitor makes that frame UNKNOWN.
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,6 +9,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "sepmon/common/types.hpp"
+#include "sepmon/perception/cloud_fusion.hpp"
 #include "sepmon/perception/openpose_reader.hpp"
 
 namespace sepmon::monitor {
@@ -31,6 +33,11 @@ struct FrameInput {
   bool q_ok = false;
   std::string q_fault;
   std::vector<std::string> faults;  // other faults of the frame (e.g. injected, out of order)
+  // A prepared world-frame cloud (e.g. a PCD sequence): the monitor uses it instead of fusing
+  // the depth images (the cameras' depth is then not expected); a camera kMissing in its
+  // status is that camera's dropout. cloud_fault: why the frame's cloud could not be read.
+  std::shared_ptr<const perception::FusedCloud> cloud;
+  std::string cloud_fault;
 };
 
 }  // namespace sepmon::monitor

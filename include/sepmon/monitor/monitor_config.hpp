@@ -12,15 +12,19 @@
 #include "sepmon/perception/keypoint_lifting.hpp"
 #include "sepmon/perception/person_tracker.hpp"
 #include "sepmon/perception/robot_self_filter.hpp"
+#include "sepmon/perception/skeleton_fitter.hpp"
+#include "sepmon/perception/skeleton_init.hpp"
 #include "sepmon/perception/triangulation.hpp"
 
 namespace sepmon::monitor {
 
 /// Where the frame's keypoints come from.
 enum class KeypointSourceKind {
-  kAuto,        // OpenPose 3D file if present, else the cameras' OpenPose 2D (+ depth)
+  kAuto,        // OpenPose 3D file if present, else the cameras' OpenPose 2D (+ depth), else
+                // (no OpenPose input at all in the frame) the skeleton fitter
   kOpenPose2d,  // per-camera 2D detections, lifted with depth and triangulated
   kOpenPose3d,  // keypoints3d/ files (world frame)
+  kFitted,      // the skeleton fitter on the person's cluster of the fused cloud, always
 };
 
 struct EvidenceConfig {
@@ -45,6 +49,9 @@ struct MonitorConfig {
   perception::TriangulationConfig triangulation;
   perception::ConservationConfig conservation;
   perception::PersonTrackerConfig tracker;
+  perception::SkeletonFitterConfig fitter;     // keypoints source fitted (or auto without OpenPose)
+  perception::SkeletonInitConfig fitter_init;  // its initialisation from the cloud
+  double fit_lost_rms = 0.06;  // m: a fit whose RMS point residual exceeds this is lost (reset)
   std::string background_map;  // a .bt to load instead of learning ("" = learn)
 };
 

@@ -18,16 +18,17 @@
 namespace sepmon::perception {
 
 struct SkeletonInitConfig {
-  double floor_z_m = 0.0;        // world height of the floor (world z up)
-  double min_height_m = 0.9;     // points lower than this are no standing person
-  double max_height_m = 2.3;     // ... higher than this neither
-  int min_points = 60;           // fewer points: no initialisation
-  int max_points = 1500;         // the hypotheses are fitted to at most this many points
-  int icp_rounds = 3;            // articulated-ICP rounds per hypothesis
-  double residual_cap_m = 0.05;  // robust score: point distances capped here
-  double cue_penalty_m = 0.01;   // added to the score per violated anatomical cue
-  int yaw_steps = 36;            // headings scored rigidly before the fits
-  int headings = 2;              // the best distinct ones fitted, each in both facings
+  double floor_z_m = 0.0;           // world height of the floor (world z up)
+  double min_height_m = 0.9;        // points lower than this are no standing person
+  double max_height_m = 2.3;        // ... higher than this neither
+  double max_foot_height_m = 0.25;  // the lowest points higher: not a whole person on the floor
+  int min_points = 60;              // fewer points: no initialisation
+  int max_points = 1500;            // the hypotheses are fitted to at most this many points
+  int icp_rounds = 3;               // articulated-ICP rounds per hypothesis
+  double residual_cap_m = 0.05;     // robust score: point distances capped here
+  double cue_penalty_m = 0.01;      // added to the score per violated anatomical cue
+  int yaw_steps = 36;               // headings scored rigidly before the fits
+  int headings = 2;                 // the best distinct ones fitted, each in both facings
 };
 
 /// A standing person's keypoints (world frame, m): stature `height_m`, feet on the floor

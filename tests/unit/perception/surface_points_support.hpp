@@ -45,12 +45,14 @@ inline std::vector<Vec3> visibleSurfacePoints(const std::vector<Camera>& rig,
 }
 
 /// Keypoints whose bones are visible in `points`: at least `min_points` of the points lie
-/// nearest (on the union of the true capsules) to a bone segment ending at the keypoint.
+/// nearest (on the union of the true capsules) to a bone segment ending at the keypoint, and
+/// within `max_distance_m` of its surface (points farther away are not the body's).
 /// Parts hidden inside another capsule (an upper arm inside the flank's) leave no points of
 /// their own, and no fit can place them from the cloud: they are left out of the MPJPE.
 inline std::vector<bool> visibleKeypoints(const geometry::Skeleton& skeleton,
                                           const std::vector<Vec3>& truth,
-                                          const std::vector<Vec3>& points, int min_points = 30) {
+                                          const std::vector<Vec3>& points, int min_points = 30,
+                                          double max_distance_m = 1e9) {
   const std::vector<bool> valid(truth.size(), true);
   const geometry::HumanCapsules body = geometry::buildHumanCapsules(skeleton, truth, valid);
   std::vector<int> count(truth.size(), 0);
@@ -65,7 +67,7 @@ inline std::vector<bool> visibleKeypoints(const geometry::Skeleton& skeleton,
       const double dist = (d - t * ab).norm() - cap.radius;
       if (dist < best) best = dist, best_s = body.segment[c];
     }
-    if (best_s < 0) continue;
+    if (best_s < 0 || std::abs(best) > max_distance_m) continue;
     const geometry::Segment& seg = skeleton.segments()[static_cast<std::size_t>(best_s)];
     if (!seg.isBone()) continue;
     ++count[static_cast<std::size_t>(seg.a)];

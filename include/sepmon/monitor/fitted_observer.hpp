@@ -1,0 +1,55 @@
+#pragma once
+// Keypoints from the fused cloud alone (keypoints.source fitted, or auto without OpenPose):
+// the person's cluster of the foreground goes to the skeleton fitter; the fitter is
+// initialised from the cloud (SkeletonInitialiser) on the first frame and after a reset, and
+// reset when the person cluster vanishes or the fit's residual says it has lost the person.
+#include <string>
+#include <vector>
+
+#include "sepmon/geometry/body_model.hpp"
+#include "sepmon/monitor/frame_input.hpp"
+#include "sepmon/monitor/monitor_config.hpp"
+#include "sepmon/perception/human_clusters.hpp"
+#include "sepmon/perception/keypoints.hpp"
+#include "sepmon/perception/skeleton_fitter.hpp"
+#include "sepmon/perception/skeleton_init.hpp"
+
+namespace sepmon::monitor {
+
+/// Whether the frame's keypoints come from the skeleton fitter: always for source fitted; for
+/// auto when the frame has no OpenPose input at all (no 2D file of any camera, no 3D file,
+/// not even an unreadable one).
+bool usesSkeletonFitter(KeypointSourceKind source, const FrameInput& frame);
+
+class FittedObserver {
+ public:
+  FittedObserver(const geometry::Skeleton& skeleton, const MonitorConfig& config);
+
+  /// The person's keypoints of this frame into `out` (all invalid when there is no fit; the
+  /// reason in out.selection_reason and, for a lost fit, a line in `faults`). `foreground`
+  /// is the cloud `clusters` was extracted from (its labels index it). Source kFitted, the
+  /// fitter's residual-based covariance.
+  void observe(const perception::PointCloud& foreground, const perception::ClusterResult& clusters,
+               perception::HumanObservation& out, std::vector<std::string>& faults);
+  /// Forget the person (e.g. a gap in the frames); the next frame initialises from the cloud.
+  void reset();
+  bool tracking() const { return fitter_.initialised(); }
+  /// Wall time (ms) of the last observe(): initialisation and fit.
+  double lastFitMs() const { return fit_ms_; }
+  /// RMS point-to-surface residual (m) of the last fit.
+  double lastRms() const { return fitter_.lastRmsResidual(); }
+
+ private:
+  int chooseCluster(const perception::ClusterResult& clusters) const;
+  geometry::Skeleton skeleton_;
+  perception::SkeletonFitter fitter_;
+  perception::SkeletonInitialiser init_;
+  double lost_rms_;
+  int max_points_;
+  Vec3 last_centroid_ = Vec3::Zero();
+  double fit_ms_ = 0.0;
+  std::vector<Vec3> points_;  // workspace: the person's points
+  perception::SkeletonInitResult init_result_;
+};
+
+}  // namespace sepmon::monitor

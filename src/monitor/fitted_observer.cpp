@@ -1,0 +1,117 @@
+#include "sepmon/monitor/fitted_observer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace sepmon::monitor {
+namespace {
+// A person cluster whose centroid moved farther than this since the last frame is another
+// person (or a false cluster): the fit starts again from the cloud.
+constexpr double kMaxCentroidJump_m = 1.0;
+// Clusters this close to the person's box belong to it (a hand or foot split off).
+constexpr double kAttachMargin_m = 0.10;
+}  // namespace
+
+bool usesSkeletonFitter(KeypointSourceKind source, const FrameInput& frame) {
+  if (source == KeypointSourceKind::kFitted) return true;
+  if (source != KeypointSourceKind::kAuto) return false;
+  if (frame.keypoints3d || !frame.keypoints3d_fault.empty()) return false;
+  for (const CameraInput& cam : frame.cameras)
+    if (cam.openpose || !cam.openpose_fault.empty()) return false;
+  return true;
+}
+
+FittedObserver::FittedObserver(const geometry::Skeleton& skeleton, const MonitorConfig& config)
+    : skeleton_(skeleton),
+      fitter_(skeleton, config.fitter),
+      init_(skeleton, config.fitter_init, config.fitter),
+      lost_rms_(config.fit_lost_rms),
+      max_points_(config.fitter.max_points) {}
+
+void FittedObserver::reset() { fitter_.reset(); }
+
+int FittedObserver::chooseCluster(const perception::ClusterResult& clusters) const {
+  if (!fitter_.initialised()) return clusters.largestPerson();
+  int best = -1;
+  double best_d = kMaxCentroidJump_m;
+  for (std::size_t i = 0; i < clusters.clusters.size(); ++i) {
+    const perception::Cluster& c = clusters.clusters[i];
+    if (!c.person) continue;
+    const double d = (c.centroid - last_centroid_).norm();
+    if (d < best_d) best_d = d, best = static_cast<int>(i);
+  }
+  return best;
+}
+
+void FittedObserver::observe(const perception::PointCloud& foreground,
+                             const perception::ClusterResult& clusters,
+                             perception::HumanObservation& out, std::vector<std::string>& faults) {
+  const auto t0 = std::chrono::steady_clock::now();
+  out.reset(skeleton_.model(), skeleton_.numKeypoints());
+  const int person = chooseCluster(clusters);
+  if (person < 0) {
+    out.selection_reason = fitter_.initialised()
+                               ? "fitted: the tracked person's cluster vanished (fit reset)"
+                               : "fitted: no person cluster in the cloud";
+    fitter_.reset();
+    fit_ms_ = 0.0;
+    return;
+  }
+  // The person's points: its cluster and the small clusters touching its box.
+  const perception::Cluster& pc = clusters.clusters[static_cast<std::size_t>(person)];
+  points_.clear();
+  for (std::size_t i = 0; i < foreground.size() && i < clusters.label.size(); ++i) {
+    const int l = clusters.label[i];
+    if (l < 0) continue;
+    bool take = l == person;
+    if (!take && !clusters.clusters[static_cast<std::size_t>(l)].person) {
+      const Vec3 p = foreground.xyz[i].cast<double>();
+      take = (p.array() >= pc.box.min.array() - kAttachMargin_m).all() &&
+             (p.array() <= pc.box.max.array() + kAttachMargin_m).all();
+    }
+    if (take) points_.push_back(foreground.xyz[i].cast<double>());
+  }
+  std::string how = "tracking";
+  if (!fitter_.initialised()) {
+    if (!init_.initialise(points_, init_result_)) {
+      out.selection_reason = "fitted: " + init_result_.description;
+      fit_ms_ =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      return;
+    }
+    how = init_result_.description;
+  }
+  const perception::HumanObservation& fit =
+      fitter_.fit(points_, fitter_.initialised() ? nullptr : &init_result_.keypoints);
+  fit_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  last_centroid_ = pc.centroid;
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "fitted to cluster %d (%zu points, RMS %.1f mm, %d inliers, %.1f ms); ", person,
+                points_.size(), 1e3 * fitter_.lastRmsResidual(), fitter_.lastInliers(), fit_ms_);
+  const double rms = fitter_.lastRmsResidual();
+  // The fitter's deterministic subsample of at most max_points points.
+  const std::size_t n = points_.size(), m = static_cast<std::size_t>(max_points_);
+  const std::size_t stride = std::max<std::size_t>(1, (n + m - 1) / m);
+  const std::size_t used = (n + stride - 1) / stride;
+  if (!(rms <= lost_rms_) || 2 * static_cast<std::size_t>(fitter_.lastInliers()) < used) {
+    char lost[160];
+    std::snprintf(lost, sizeof lost,
+                  "skeleton fit lost the person (RMS %.1f mm, limit %.1f mm; %d of %zu points "
+                  "inliers, at least half needed): fit reset",
+                  1e3 * rms, 1e3 * lost_rms_, fitter_.lastInliers(), used);
+    faults.push_back(lost);
+    out.selection_reason = std::string("fitted: ") + lost;
+    fitter_.reset();
+    return;
+  }
+  out = fit;
+  out.person_index = person;
+  out.selection_reason = buf + how;
+}
+
+}  // namespace sepmon::monitor
