@@ -13,6 +13,8 @@ namespace {
 constexpr double kMaxCentroidJump_m = 1.0;
 // Clusters this close to the person's box belong to it (a hand or foot split off).
 constexpr double kAttachMargin_m = 0.10;
+// The tracked person's cluster this many times the points of the initialising frame: re-init.
+constexpr double kRegrowth = 1.5;
 }  // namespace
 
 bool usesSkeletonFitter(KeypointSourceKind source, const FrameInput& frame) {
@@ -75,6 +77,13 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     if (take) points_.push_back(foreground.xyz[i].cast<double>());
   }
   std::string how = "tracking";
+  // An init on part of the person (entering the view, partly inside the learned background)
+  // is redone once the cluster shows much more of it.
+  if (fitter_.initialised() && static_cast<double>(points_.size()) > kRegrowth * init_points_) {
+    how = "re-initialised (cluster grew from " + std::to_string(init_points_) + " to " +
+          std::to_string(points_.size()) + " points): ";
+    fitter_.reset();
+  }
   if (!fitter_.initialised()) {
     if (!init_.initialise(points_, init_result_)) {
       out.selection_reason = "fitted: " + init_result_.description;
@@ -82,7 +91,8 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       return;
     }
-    how = init_result_.description;
+    how = (how == "tracking" ? "" : how) + init_result_.description;
+    init_points_ = points_.size();
   }
   const perception::HumanObservation& fit =
       fitter_.fit(points_, fitter_.initialised() ? nullptr : &init_result_.keypoints);

@@ -112,6 +112,13 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
 MonitorConfig defaultMonitorConfig() {
   MonitorConfig c;
   c.filter.voxel_size = 0.02;
+  // The fitter on fused depth clouds: the points' spread is the stereo noise at 2–4 m
+  // (sigma_z ≈ 2–5 cm for a D435-like camera), not the 1 cm of close-range points.
+  c.fitter.point_sigma_m = 0.03;
+  c.fitter.huber_m = 0.045;
+  c.fitter.max_point_distance_m = 0.15;
+  c.fitter.max_points = 1500;
+  c.fitter.constant_velocity = false;
   return c;
 }
 

@@ -2,7 +2,8 @@
 // Keypoints from the fused cloud alone (keypoints.source fitted, or auto without OpenPose):
 // the person's cluster of the foreground goes to the skeleton fitter; the fitter is
 // initialised from the cloud (SkeletonInitialiser) on the first frame and after a reset, and
-// reset when the person cluster vanishes or the fit's residual says it has lost the person.
+// reset when the person cluster vanishes or the fit's residual says it has lost the person;
+// re-initialised when the cluster has grown well beyond the part the init saw.
 #include <string>
 #include <vector>
 
@@ -47,6 +48,7 @@ class FittedObserver {
   double lost_rms_;
   int max_points_;
   Vec3 last_centroid_ = Vec3::Zero();
+  std::size_t init_points_ = 0;  // the person's points in the frame the fit started from
   double fit_ms_ = 0.0;
   std::vector<Vec3> points_;  // workspace: the person's points
   perception::SkeletonInitResult init_result_;
