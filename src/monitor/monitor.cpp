@@ -242,7 +242,10 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
       faults.push_back(os.str());
       ev.cameras_ok = false;
     } else {
-      background.removeBackground(fused.cloud, foreground);
+      // The person's capsules at the OpenPose keypoints keep their points in the background's
+      // noise band (feet, a thigh at the table). Not for fitted keypoints: a fit would then
+      // keep the background it has wrongly grown into.
+      background.removeBackground(fused.cloud, foreground, fit_keypoints ? nullptr : &capsules);
       clusterer.extract(foreground, clusters);
       if (fit_keypoints) {
         const Clock::time_point t_fit = Clock::now();
