@@ -293,6 +293,25 @@ class TemporalCost final : public ChainedCost {
   double inv_sigma_;
 };
 
+// No keypoint below the floor: (floor - z) / sigma where z < floor, else 0.
+class FloorCost final : public ChainedCost {
+ public:
+  FloorCost(const SkeletonFitter::Impl& model, int k, double floor_z, double sigma)
+      : ChainedCost(model, {k}, 1), floor_z_(floor_z), inv_sigma_(1.0 / sigma) {}
+
+ private:
+  bool residual(const Vec3* p, double* r, RowMat* dr_dp) const override {
+    const bool below = p[0].z() < floor_z_;
+    r[0] = below ? (floor_z_ - p[0].z()) * inv_sigma_ : 0.0;
+    if (dr_dp != nullptr) {
+      dr_dp->setZero();
+      if (below) (*dr_dp)(0, 2) = -inv_sigma_;
+    }
+    return true;
+  }
+  double floor_z_, inv_sigma_;
+};
+
 // Left and right bones of one person have (nearly) equal lengths.
 struct SymmetryPrior {
   double inv_sigma;
@@ -547,6 +566,9 @@ void SkeletonFitter::Impl::solve(bool covariance) {
                                             config.min_support_points;
       prior_blocks.push_back(addChained(new TemporalCost(*this, k, predicted[kk], sigma)));
     }
+    if (std::isfinite(config.floor_z_m))
+      prior_blocks.push_back(
+          addChained(new FloorCost(*this, k, config.floor_z_m, config.floor_sigma_m)));
     if (parent[kk] < 0) continue;
     if (adapt_lengths) {
       // Around the initial lengths (a prior that follows the fits would let them wander);
@@ -643,7 +665,8 @@ SkeletonFitter::SkeletonFitter(const geometry::Skeleton& skeleton, SkeletonFitte
       !(c.point_sigma_m > 0.0) || !(c.huber_m > 0.0) || !(c.max_point_distance_m > 0.0) ||
       !(c.temporal_sigma_m > 0.0) || !(c.length_sigma_m > 0.0) || !(c.symmetry_sigma_m > 0.0) ||
       !(c.hidden_sigma_m > 0.0) || c.min_support_points < 1 || c.length_frames < 0 ||
-      !(c.joint_limit_deg > 0.0 && c.joint_limit_deg <= 180.0) || !(c.limit_sigma > 0.0)) {
+      !(c.joint_limit_deg > 0.0 && c.joint_limit_deg <= 180.0) || !(c.limit_sigma > 0.0) ||
+      std::isnan(c.floor_z_m) || !(c.floor_sigma_m > 0.0)) {
     throw std::invalid_argument("SkeletonFitter: invalid SkeletonFitterConfig");
   }
   impl_->build();
@@ -652,6 +675,30 @@ SkeletonFitter::SkeletonFitter(const geometry::Skeleton& skeleton, SkeletonFitte
 SkeletonFitter::~SkeletonFitter() = default;
 SkeletonFitter::SkeletonFitter(SkeletonFitter&&) noexcept = default;
 SkeletonFitter& SkeletonFitter::operator=(SkeletonFitter&&) noexcept = default;
+
+void SkeletonFitter::reseat(const HumanObservation& pose) {
+  Impl& m = *impl_;
+  if (!m.initialised) throw std::logic_error("SkeletonFitter::reseat: not initialised");
+  if (pose.model != m.skeleton.model() || pose.numKeypoints() != m.K)
+    throw std::invalid_argument("SkeletonFitter::reseat: pose of another skeleton");
+  for (std::size_t c = 0; c < m.roots.size(); ++c) {
+    const auto r = static_cast<std::size_t>(m.roots[c]);
+    if (pose.valid[r] && pose.p_world[r].allFinite())
+      m.root_pos[c] = {pose.p_world[r].x(), pose.p_world[r].y(), pose.p_world[r].z()};
+  }
+  for (int k : m.order) {
+    const auto kk = static_cast<std::size_t>(k);
+    if (m.parent[kk] < 0) continue;
+    const auto pk = static_cast<std::size_t>(m.parent[kk]);
+    if (!pose.valid[kk] || !pose.valid[pk]) continue;
+    const Vec3 d = pose.p_world[kk] - pose.p_world[pk];
+    if (!(d.norm() > 1e-6)) continue;
+    const Vec3 u = d.normalized();
+    m.dir[kk] = {u.x(), u.y(), u.z()};
+  }
+  m.forward(m.prev);  // the next fit starts from, and is held near, the reseated pose
+  m.has_prev2 = false;
+}
 
 void SkeletonFitter::reset() {
   impl_->initialised = false;

@@ -151,7 +151,7 @@ double SkeletonInitialiser::score(const HumanObservation& fit, int* violations) 
   return robustRms(fit) + config_.cue_penalty_m * *violations;
 }
 
-void SkeletonInitialiser::searchLimbs(double yaw) {
+void SkeletonInitialiser::searchLimbs(double yaw, HumanObservation& h, unsigned limb_mask) {
   const Vec3 fwd(std::cos(yaw), std::sin(yaw), 0.0), up = Vec3::UnitZ();
   struct Limb {
     const char *root, *mid, *end;
@@ -162,11 +162,12 @@ void SkeletonInitialiser::searchLimbs(double yaw) {
                         {"LShoulder", "LElbow", "LWrist", false, {}},
                         {"RHip", "RKnee", "RAnkle", true, {"RHeel", "RBigToe", "RSmallToe"}},
                         {"LHip", "LKnee", "LAnkle", true, {"LHeel", "LBigToe", "LSmallToe"}}};
-  HumanObservation& h = hypothesis_;
   auto idx = [&](const char* name) { return indexOf(skeleton_, name); };
   auto valid = [&](int k) { return k >= 0 && h.valid[static_cast<std::size_t>(k)]; };
   const auto& segments = skeleton_.segments();
-  for (const Limb& limb : limbs) {
+  for (std::size_t l = 0; l < std::size(limbs); ++l) {
+    const Limb& limb = limbs[l];
+    if ((limb_mask & (1u << l)) == 0) continue;
     const int r = idx(limb.root), m = idx(limb.mid), e = idx(limb.end);
     if (!valid(r) || !valid(m) || !valid(e)) continue;
     std::vector<int> moved{m, e};
@@ -251,16 +252,42 @@ void SkeletonInitialiser::searchLimbs(double yaw) {
   }
 }
 
+void SkeletonInitialiser::subsample(const std::vector<Vec3>& points_world) {
+  points_.clear();
+  const auto m = static_cast<std::size_t>(config_.max_points);
+  const std::size_t stride = std::max<std::size_t>(1, (points_world.size() + m - 1) / m);
+  for (std::size_t i = 0; i < points_world.size(); i += stride)
+    if (points_world[i].allFinite()) points_.push_back(points_world[i]);
+}
+
+bool SkeletonInitialiser::refineLimbs(const std::vector<Vec3>& points_world, unsigned limb_mask,
+                                      HumanObservation& pose) {
+  if (pose.model != skeleton_.model() || pose.numKeypoints() != skeleton_.numKeypoints())
+    throw std::invalid_argument("SkeletonInitialiser::refineLimbs: pose of another skeleton");
+  // The body's heading from its hips (or shoulders): forward = left × up.
+  Vec3 left = Vec3::Zero();
+  for (const auto& [r, l] : {std::pair{"RHip", "LHip"}, std::pair{"RShoulder", "LShoulder"}}) {
+    const int kr = indexOf(skeleton_, r), kl = indexOf(skeleton_, l);
+    if (kr < 0 || kl < 0 || !pose.valid[static_cast<std::size_t>(kr)] ||
+        !pose.valid[static_cast<std::size_t>(kl)])
+      continue;
+    left = pose.p_world[static_cast<std::size_t>(kl)] - pose.p_world[static_cast<std::size_t>(kr)];
+    break;
+  }
+  left.z() = 0.0;
+  if (left.norm() < 1e-3) return false;
+  const Vec3 fwd = left.cross(Vec3::UnitZ());
+  subsample(points_world);
+  if (points_.empty()) return false;
+  searchLimbs(std::atan2(fwd.y(), fwd.x()), pose, limb_mask);
+  return true;
+}
+
 bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
                                      SkeletonInitResult& out) {
   const SkeletonInitConfig& c = config_;
   out.hypotheses = 0;
-  points_.clear();
-  const std::size_t stride =
-      std::max<std::size_t>(1, (points_world.size() + static_cast<std::size_t>(c.max_points) - 1) /
-                                   static_cast<std::size_t>(c.max_points));
-  for (std::size_t i = 0; i < points_world.size(); i += stride)
-    if (points_world[i].allFinite()) points_.push_back(points_world[i]);
+  subsample(points_world);
   if (static_cast<int>(points_.size()) < c.min_points) {
     out.description = "too few points to initialise (" + std::to_string(points_.size()) + ")";
     return false;
@@ -333,7 +360,7 @@ bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
     for (int flip = 0; flip < 2; ++flip) {
       const double yaw = heading + M_PI * flip;
       standingPose(skeleton_, H, floor_point, yaw, 0.0, hypothesis_);
-      searchLimbs(yaw);
+      searchLimbs(yaw, hypothesis_, kAllLimbs);
       fitter_.reset();
       const HumanObservation& fit = fitter_.fit(points_, &hypothesis_);
       int violations = 0;

@@ -13,8 +13,15 @@ namespace {
 constexpr double kMaxCentroidJump_m = 1.0;
 // Clusters this close to the person's box belong to it (a hand or foot split off).
 constexpr double kAttachMargin_m = 0.10;
+// A limb end whose capsules hold fewer than this fraction of min_support_points is lost.
+constexpr double kLostSupport = 0.2;
 // The tracked person's cluster this many times the points of the initialising frame: re-init.
 constexpr double kRegrowth = 1.5;
+perception::SkeletonFitterConfig withFloor(perception::SkeletonFitterConfig c, double floor_z) {
+  c.floor_z_m = floor_z;
+  return c;
+}
+
 }  // namespace
 
 bool usesSkeletonFitter(KeypointSourceKind source, const FrameInput& frame) {
@@ -28,10 +35,17 @@ bool usesSkeletonFitter(KeypointSourceKind source, const FrameInput& frame) {
 
 FittedObserver::FittedObserver(const geometry::Skeleton& skeleton, const MonitorConfig& config)
     : skeleton_(skeleton),
-      fitter_(skeleton, config.fitter),
+      fitter_(skeleton, withFloor(config.fitter, config.fitter_init.floor_z_m)),
       init_(skeleton, config.fitter_init, config.fitter),
       lost_rms_(config.fit_lost_rms),
-      max_points_(config.fitter.max_points) {}
+      max_points_(config.fitter.max_points) {
+  // Limb ends in SkeletonInitialiser's limb order (right arm, left arm, right leg, left leg).
+  const auto& names = skeleton.keypointNames();
+  for (const char* name : {"RWrist", "LWrist", "RAnkle", "LAnkle"}) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    limb_ends_.push_back(it == names.end() ? -1 : static_cast<int>(it - names.begin()));
+  }
+}
 
 void FittedObserver::reset() { fitter_.reset(); }
 
@@ -99,10 +113,6 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
   fit_ms_ =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   last_centroid_ = pc.centroid;
-  char buf[160];
-  std::snprintf(buf, sizeof buf,
-                "fitted to cluster %d (%zu points, RMS %.1f mm, %d inliers, %.1f ms); ", person,
-                points_.size(), 1e3 * fitter_.lastRmsResidual(), fitter_.lastInliers(), fit_ms_);
   const double rms = fitter_.lastRmsResidual();
   // The fitter's deterministic subsample of at most max_points points.
   const std::size_t n = points_.size(), m = static_cast<std::size_t>(max_points_);
@@ -119,8 +129,30 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     fitter_.reset();
     return;
   }
-  out = fit;
+  // A limb whose end the points no longer support (a foot the fit has lost to the
+  // temporal prior) is searched again on the points, and the frame fitted from there.
+  unsigned lost = 0;
+  for (std::size_t l = 0; l < limb_ends_.size(); ++l) {
+    const int k = limb_ends_[l];
+    if (k >= 0 && fit.valid[static_cast<std::size_t>(k)] &&
+        fit.confidence[static_cast<std::size_t>(k)] < kLostSupport)
+      lost |= 1u << l;
+  }
+  refit_ = fit;
+  if (lost != 0 && init_.refineLimbs(points_, lost, refit_)) {
+    fitter_.reseat(refit_);
+    out = fitter_.fit(points_);
+    fit_ms_ =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    how += "; limbs re-placed";
+  } else {
+    out = fit;
+  }
   out.person_index = person;
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "fitted to cluster %d (%zu points, RMS %.1f mm, %d inliers, %.1f ms); ", person,
+                points_.size(), 1e3 * fitter_.lastRmsResidual(), fitter_.lastInliers(), fit_ms_);
   out.selection_reason = buf + how;
 }
 

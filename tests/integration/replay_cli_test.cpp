@@ -161,11 +161,12 @@ TEST(ReplayCliTest, TracksTheSimulatedPersonFromTheCloudAlone) {
       "keypoint stage %.1f ms median (in-process)\n",
       1e3 * mpjpe, n_err, n_frames, 1e3 * worst_frame, 100.0 * inside / n_err, median(fit_ms),
       median(keypoint_ms));
-  // Issue 6 asks for <= 5 cm. Measured here: 133 mm over all fitted frames; 43–49 mm while
-  // the person walks after the whole-body re-initialisation (frames 49–60), growing to
-  // 150–170 mm once the right arm reaches towards the robot (docs/keypoints.md, "Skeleton
-  // fitter"). Not met yet: this bound only guards against regressions (a lost or
-  // left/right-swapped fit is 300–450 mm), it is not the issue's criterion.
+  // Issue 6 asks for <= 5 cm. Measured here: 103 mm over all fitted frames: 110–200 mm while
+  // the person is seen in part (frames 32–48, inside its learned background), 34–53 mm after
+  // the whole-body re-initialisation (frames 49–60), up to 160 mm when a foot is lost during
+  // the reach, 75–100 mm after it is re-placed (docs/keypoints.md, "Skeleton fitter"). Not
+  // met yet: this bound only guards against regressions (a lost or left/right-swapped fit is
+  // 300–450 mm); it is not the issue's criterion.
   EXPECT_LE(mpjpe, 0.15);
   fs::remove_all(dir);
 }

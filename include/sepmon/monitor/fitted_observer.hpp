@@ -52,6 +52,8 @@ class FittedObserver {
   double fit_ms_ = 0.0;
   std::vector<Vec3> points_;  // workspace: the person's points
   perception::SkeletonInitResult init_result_;
+  std::vector<int> limb_ends_;          // wrist and ankle keypoints (-1 when absent)
+  perception::HumanObservation refit_;  // workspace: a fit with lost limbs re-placed
 };
 
 }  // namespace sepmon::monitor

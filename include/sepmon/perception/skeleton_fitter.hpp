@@ -3,6 +3,7 @@
 // the body model's capsules hang on a kinematic tree of bones with per-person lengths; the
 // fit minimises the points' distances to the capsule surfaces (robust, IRLS) plus priors,
 // with Ceres, and re-associates points to capsules between solves (articulated ICP).
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -28,6 +29,8 @@ struct SkeletonFitterConfig {
   double joint_limit_deg = 165.0;      // max angle between a bone and its parent bone
   double limit_sigma = 0.02;           // penalty scale of a limit violation (cosine units)
   bool constant_velocity = true;       // predict from the last two frames
+  double floor_z_m = -std::numeric_limits<double>::infinity();  // no keypoint below (world z)
+  double floor_sigma_m = 0.01;  // penalty scale of a keypoint below the floor
 };
 
 /// Fits the body model frame by frame. Build once per person; fit() per frame.
@@ -47,6 +50,11 @@ class SkeletonFitter {
   /// reduced chi-square when that exceeds 1.
   const HumanObservation& fit(const std::vector<Vec3>& points_world,
                               const HumanObservation* init = nullptr);
+  /// Moves the tracked pose to `pose` (root positions and bone directions; the person's bone
+  /// lengths stay), e.g. after a lost limb was found again; the next fit() starts from it.
+  /// Throws std::logic_error before the first fit, std::invalid_argument for a pose of
+  /// another skeleton.
+  void reseat(const HumanObservation& pose);
   void reset();
   bool initialised() const;
   /// The person's bone lengths (m) by keypoint: the bone from its parent; 0 for roots.

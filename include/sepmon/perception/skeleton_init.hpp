@@ -63,11 +63,22 @@ class SkeletonInitialiser {
   /// too low or too high.
   bool initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out);
 
+  /// Limbs for refineLimbs(): bit i = right arm, left arm, right leg, left leg.
+  static constexpr unsigned kRightArm = 1, kLeftArm = 2, kRightLeg = 4, kLeftLeg = 8;
+  static constexpr unsigned kAllLimbs = 15;
+  /// Re-places the limbs in `limb_mask` of `pose` on `points_world` as initialise() does (each
+  /// limb's swing and bend searched rigidly in the body's sagittal plane, from the hips' or
+  /// shoulders' heading), e.g. a leg the tracking fit has lost. Returns false (pose unchanged)
+  /// without a heading or points. Throws std::invalid_argument for another skeleton's pose.
+  bool refineLimbs(const std::vector<Vec3>& points_world, unsigned limb_mask,
+                   HumanObservation& pose);
+
   const SkeletonInitConfig& config() const { return config_; }
 
  private:
   double robustRms(const HumanObservation& pose);
-  void searchLimbs(double yaw);
+  void searchLimbs(double yaw, HumanObservation& pose, unsigned limb_mask);
+  void subsample(const std::vector<Vec3>& points_world);
   double score(const HumanObservation& fit, int* violations);
   geometry::Skeleton skeleton_;
   SkeletonInitConfig config_;

@@ -90,6 +90,50 @@ TEST(SkeletonFitterTest, NeedsAnInitialisationAndTheRightModel) {
   SkeletonFitterConfig bad;
   bad.point_sigma_m = 0.0;
   EXPECT_THROW(SkeletonFitter(body25(), bad), std::invalid_argument);
+  SkeletonFitterConfig bad_floor;
+  bad_floor.floor_sigma_m = 0.0;
+  EXPECT_THROW(SkeletonFitter(body25(), bad_floor), std::invalid_argument);
+  EXPECT_THROW(fitter.reseat(empty), std::logic_error);
+}
+
+TEST(SkeletonFitterTest, KeepsKeypointsAboveTheFloorAndReseatsKeepingBoneLengths) {
+  // A floor 8 cm up, above the true heels and toes (z ≈ 0.01–0.03 m): it lifts the lowest
+  // keypoint against the pull of the foot points (a soft constraint, floor_sigma_m = 1 cm).
+  std::vector<Camera> rig = testing::twoCameraRig();
+  rig[1] = testing::lookAtCamera("cam1", Vec3(-1.6, 2.3, 1.7), Vec3(0.0, 0.2, 1.0));
+  std::mt19937 rng(5);
+  const std::vector<Vec3> truth = testing::walkingBody25(0.0);
+  HumanObservation init;
+  init.reset(PoseModel::kBody25, 25);
+  for (int k = 0; k < 25; ++k)
+    init.set(k, truth[static_cast<std::size_t>(k)], Mat3::Identity() * 1e-4, 0.8,
+             KeypointSource::kLifted, 1);
+  const std::vector<Vec3> points = visibleSurfacePoints(rig, truth, 3, rng);
+  auto lowest = [](const HumanObservation& h) {
+    double z = 1e9;
+    for (std::size_t k = 0; k < h.p_world.size(); ++k)
+      if (h.valid[k]) z = std::min(z, h.p_world[k].z());
+    return z;
+  };
+  SkeletonFitter free_fitter(body25());
+  const double free_z = lowest(free_fitter.fit(points, &init));
+  SkeletonFitterConfig config;
+  config.floor_z_m = 0.08;
+  SkeletonFitter fitter(body25(), config);
+  const HumanObservation fit = fitter.fit(points, &init);
+  EXPECT_LT(free_z, 0.04);
+  EXPECT_GT(lowest(fit), free_z + 0.01);
+  // Reseat to the pose shifted by 0.3 m, beyond the points' association reach (0.10 m): the
+  // next fit starts there and stays (nothing pulls it back), with the fitter's bone lengths.
+  const std::vector<double> lengths = fitter.boneLengths();
+  HumanObservation shifted = fit;
+  for (std::size_t k = 0; k < 25; ++k)
+    if (shifted.valid[k]) shifted.p_world[k] += Vec3(0.3, 0.0, 0.0);
+  fitter.reseat(shifted);
+  EXPECT_EQ(fitter.boneLengths(), lengths);
+  const HumanObservation& again = fitter.fit(points);
+  const std::size_t mid = 8;
+  EXPECT_GT(again.p_world[mid].x(), fit.p_world[mid].x() + 0.2);
 }
 
 }  // namespace
