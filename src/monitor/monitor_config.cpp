@@ -117,7 +117,7 @@ MonitorConfig defaultMonitorConfig() {
   c.fitter.point_sigma_m = 0.03;
   c.fitter.huber_m = 0.045;
   c.fitter.max_point_distance_m = 0.15;
-  c.fitter.max_points = 1500;
+  c.fitter.max_points = 800;
   c.fitter.constant_velocity = false;
   return c;
 }
