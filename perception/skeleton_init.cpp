@@ -260,6 +260,15 @@ void SkeletonInitialiser::subsample(const std::vector<Vec3>& points_world) {
     if (points_world[i].allFinite()) points_.push_back(points_world[i]);
 }
 
+double SkeletonInitialiser::score(const std::vector<Vec3>& points_world,
+                                  const HumanObservation& pose) {
+  if (pose.model != skeleton_.model() || pose.numKeypoints() != skeleton_.numKeypoints())
+    throw std::invalid_argument("SkeletonInitialiser::score: pose of another skeleton");
+  subsample(points_world);
+  int violations = 0;
+  return score(pose, &violations);
+}
+
 bool SkeletonInitialiser::refineLimbs(const std::vector<Vec3>& points_world, unsigned limb_mask,
                                       HumanObservation& pose) {
   if (pose.model != skeleton_.model() || pose.numKeypoints() != skeleton_.numKeypoints())

@@ -91,12 +91,28 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     if (take) points_.push_back(foreground.xyz[i].cast<double>());
   }
   std::string how = "tracking";
+  const perception::HumanObservation* fit = nullptr;
   // An init on part of the person (entering the view, partly inside the learned background)
-  // is redone once the cluster shows much more of it.
+  // is tried again when the cluster shows much more of it, and taken when it explains the
+  // points better than the tracked pose does (robust residual plus anatomical cues).
   if (fitter_.initialised() && static_cast<double>(points_.size()) > kRegrowth * init_points_) {
-    how = "re-initialised (cluster grew from " + std::to_string(init_points_) + " to " +
-          std::to_string(points_.size()) + " points): ";
-    fitter_.reset();
+    const std::string grew = "cluster grew from " + std::to_string(init_points_) + " to " +
+                             std::to_string(points_.size()) + " points";
+    init_points_ = points_.size();
+    fit = &fitter_.fit(points_);
+    if (init_.initialise(points_, init_result_)) {
+      const double tracked = init_.score(points_, *fit);
+      char cmp[96];
+      std::snprintf(cmp, sizeof cmp, " (score %.1f mm against the tracked %.1f mm)",
+                    1e3 * init_result_.score_m, 1e3 * tracked);
+      if (init_result_.score_m < tracked) {
+        fitter_.reset();
+        fit = &fitter_.fit(points_, &init_result_.keypoints);
+        how = "re-initialised (" + grew + "): " + init_result_.description + cmp;
+      } else {
+        how = "tracking; " + grew + ", a new init scored worse" + cmp;
+      }
+    }
   }
   if (!fitter_.initialised()) {
     if (!init_.initialise(points_, init_result_)) {
@@ -105,11 +121,11 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       return;
     }
-    how = (how == "tracking" ? "" : how) + init_result_.description;
+    how = init_result_.description;
     init_points_ = points_.size();
+    fit = &fitter_.fit(points_, &init_result_.keypoints);
   }
-  const perception::HumanObservation& fit =
-      fitter_.fit(points_, fitter_.initialised() ? nullptr : &init_result_.keypoints);
+  if (fit == nullptr) fit = &fitter_.fit(points_);
   fit_ms_ =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   last_centroid_ = pc.centroid;
@@ -134,11 +150,11 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
   unsigned lost = 0;
   for (std::size_t l = 0; l < limb_ends_.size(); ++l) {
     const int k = limb_ends_[l];
-    if (k >= 0 && fit.valid[static_cast<std::size_t>(k)] &&
-        fit.confidence[static_cast<std::size_t>(k)] < kLostSupport)
+    if (k >= 0 && fit->valid[static_cast<std::size_t>(k)] &&
+        fit->confidence[static_cast<std::size_t>(k)] < kLostSupport)
       lost |= 1u << l;
   }
-  refit_ = fit;
+  refit_ = *fit;
   if (lost != 0 && init_.refineLimbs(points_, lost, refit_)) {
     fitter_.reseat(refit_);
     out = fitter_.fit(points_);
@@ -146,7 +162,7 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     how += "; limbs re-placed";
   } else {
-    out = fit;
+    out = *fit;
   }
   out.person_index = person;
   char buf[160];

@@ -73,6 +73,10 @@ class SkeletonInitialiser {
   bool refineLimbs(const std::vector<Vec3>& points_world, unsigned limb_mask,
                    HumanObservation& pose);
 
+  /// The score initialise() ranks hypotheses by (m: robust RMS residual of the points to
+  /// `pose`'s capsules plus cue penalties), e.g. to compare a tracked pose with a fresh init.
+  double score(const std::vector<Vec3>& points_world, const HumanObservation& pose);
+
   const SkeletonInitConfig& config() const { return config_; }
 
  private:
