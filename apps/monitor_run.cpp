@@ -61,6 +61,9 @@ void addMonitorRunOptions(CLI::App& sub, MonitorRunArgs& a, bool view) {
     sub.add_option("--view", a.view,
                    "overlay video (mp4): depth, skeleton with 95 % ellipses, robot, closest "
                    "pair, verdict colour (docs/formats.md)");
+  sub.add_option("--save-background", a.save_background,
+                 "write the learned static background as an OctoMap .bt (octovis; a later "
+                 "run's perception.background_map)");
   sub.add_flag("--quiet,-q", a.quiet, "no status line or summary");
 }
 
@@ -158,6 +161,15 @@ int runMonitorLoop(const monitor::FrameSource& source, const monitor::MonitorCon
   const monitor::RunSummary summary = monitor::summarizeRun(records, rig.fps);
   const std::string summary_text = monitor::summaryJson(summary, counters);
   std::ofstream(out_path + ".summary.json") << summary_text << '\n';
+  if (!args.save_background.empty()) {
+    if (!mon.backgroundReady()) {
+      std::cerr << "sepmon: --save-background " << args.save_background
+                << ": the background was not learned (fewer frames than "
+                << config.background.learning_frames << ")\n";
+      return 1;
+    }
+    mon.saveBackground(args.save_background);
+  }
   if (!args.quiet) {
     std::cout << "frames " << summary.frames << ": SAFE " << summary.safe << ", WARNING "
               << summary.warning << ", UNSAFE " << summary.unsafe << ", UNKNOWN " << summary.unknown
@@ -167,6 +179,7 @@ int runMonitorLoop(const monitor::FrameSource& source, const monitor::MonitorCon
               << " mm, latency mean " << counters.mean_latency_ms << " ms max "
               << counters.max_latency_ms << " ms\n"
               << "results: " << out_path << "\nsummary: " << out_path << ".summary.json\n";
+    if (!args.save_background.empty()) std::cout << "background: " << args.save_background << "\n";
     if (view) std::cout << "view: " << args.view << " (" << view->framesWritten() << " frames)\n";
     if (counters.interrupted) std::cout << "interrupted: the results hold every frame processed\n";
   }

@@ -16,7 +16,8 @@ struct MonitorRunArgs {
   std::string config;
   std::string engine;
   std::string inject;
-  std::string view;  // overlay video (mp4), "" = none
+  std::string view;             // overlay video (mp4), "" = none
+  std::string save_background;  // OctoMap .bt of the learned background, "" = none
   long trials = 0;
   long frames = 0;
   long seed = -1;
@@ -24,8 +25,8 @@ struct MonitorRunArgs {
   bool quiet = false;
 };
 
-/// Adds --out, --config, --realtime, --engine, --trials, --seed, --frames, --inject, --quiet
-/// and (with `view`) --view to `sub`.
+/// Adds --out, --config, --realtime, --engine, --trials, --seed, --frames, --inject,
+/// --save-background, --quiet and (with `view`) --view to `sub`.
 void addMonitorRunOptions(CLI::App& sub, MonitorRunArgs& args, bool view);
 /// The monitor configuration of --config (or the defaults) with --engine, --trials, --seed.
 /// Throws sepmon::InputError naming the option on a bad value.

@@ -400,5 +400,7 @@ void Monitor::skip(long frame, double t, const std::string& reason, FrameRecord&
 const StageTimes& Monitor::stageTimes() const { return impl_->times; }
 const PmuInput& Monitor::keypoints() const { return impl_->pmu_input; }
 const MonitorConfig& Monitor::config() const { return impl_->config; }
+bool Monitor::backgroundReady() const { return impl_->background.ready(); }
+void Monitor::saveBackground(const std::string& path) const { impl_->background.save(path); }
 
 }  // namespace sepmon::monitor

@@ -19,6 +19,7 @@
 #include "sepmon/monitor/monitor.hpp"
 #include "sepmon/monitor/pcd_source.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
+#include "sepmon/perception/background_model.hpp"
 #include "sepmon/sim/scenario.hpp"
 #include "sepmon/sim/simulator.hpp"
 
@@ -168,6 +169,61 @@ TEST(ReplayCliTest, TracksTheSimulatedPersonFromTheCloudAlone) {
   // met yet: this bound only guards against regressions (a lost or left/right-swapped fit is
   // 300–450 mm); it is not the criterion.
   EXPECT_LE(mpjpe, 0.15);
+  fs::remove_all(dir);
+}
+
+TEST(ReplayCliTest, SavesTheLearnedBackgroundForOctovisAndALaterRun) {
+  // Commissioning: the empty cell is recorded, its background learned and saved (.bt, for
+  // octovis); a later run loads it and needs no learning frames.
+  const std::string dir = sepmon::test::freshProcessDir("sepmon_replay_background");
+  {
+    sepmon::sim::Scenario empty =
+        sepmon::sim::loadScenario(SEPMON_SOURCE_DIR "/data/scenarios/approach_and_reach.yaml");
+    empty.human.present = false;
+    sepmon::sim::Simulator simulator(empty);
+    simulator.run(dir + "/empty", kBackgroundFrames + 2, true);
+  }
+  std::ofstream(dir + "/learn.yaml") << kConfig;
+  const std::string out = dir + "/out.txt";
+  ASSERT_EQ(sepmon::test::runSepmon("convert " + dir + "/empty --to-pcd " + dir + "/pcd --config " +
+                                        dir + "/learn.yaml",
+                                    out),
+            0)
+      << sepmon::test::readText(out);
+  // Too few frames to learn: a runtime failure naming the option, after the results.
+  EXPECT_EQ(sepmon::test::runSepmon("replay " + dir + "/pcd --config " + dir +
+                                        "/learn.yaml --trials 1000 --quiet --frames 5 "
+                                        "--save-background " +
+                                        dir + "/short.bt --out " + dir + "/short.jsonl",
+                                    out),
+            1);
+  EXPECT_NE(sepmon::test::readText(out).find("--save-background"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/short.bt"));
+  ASSERT_EQ(sepmon::test::runSepmon("replay " + dir + "/pcd --config " + dir +
+                                        "/learn.yaml --trials 1000 --quiet --save-background " +
+                                        dir + "/cell.bt --out " + dir + "/learn.jsonl",
+                                    out),
+            0)
+      << sepmon::test::readText(out);
+  const sepmon::perception::BackgroundModel map =
+      sepmon::perception::BackgroundModel::load(dir + "/cell.bt");
+  EXPECT_TRUE(map.ready());
+  EXPECT_GT(map.voxelCount(), 1000u);  // the cell's floor, table, pedestal, crate and walls
+  // Loaded: no frame learns; the empty cell is never SAFE (no person, no evidence).
+  std::string with_map = kConfig;
+  with_map.insert(with_map.find('\n') + 1, "  background_map: " + dir + "/cell.bt\n");
+  std::ofstream(dir + "/loaded.yaml") << with_map;
+  ASSERT_EQ(sepmon::test::runSepmon("replay " + dir + "/pcd --config " + dir +
+                                        "/loaded.yaml --trials 1000 --quiet --out " + dir +
+                                        "/loaded.jsonl",
+                                    out),
+            0)
+      << sepmon::test::readText(out);
+  for (const FrameRecord& r : sepmon::monitor::readFrameRecords(dir + "/loaded.jsonl")) {
+    EXPECT_NE(r.verdict, Verdict::kSafe) << r.frame;
+    for (const std::string& f : r.faults)
+      EXPECT_EQ(f.find("background model learning"), std::string::npos) << r.frame << ": " << f;
+  }
   fs::remove_all(dir);
 }
 

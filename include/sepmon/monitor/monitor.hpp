@@ -3,6 +3,7 @@
 // Built once per rig; process() is the per-frame call. It never throws for a bad frame: the
 // frame's faults make it UNKNOWN and the record says why.
 #include <memory>
+#include <string>
 
 #include "sepmon/io/rig.hpp"
 #include "sepmon/monitor/frame_input.hpp"
@@ -41,6 +42,12 @@ class Monitor {
   /// p (m), valid, cov = Type A + Type B (m²); for displays such as the overlay video.
   const PmuInput& keypoints() const;
   const MonitorConfig& config() const;
+  /// Whether the static background is learned (or was loaded).
+  bool backgroundReady() const;
+  /// Writes the learned background as an OctoMap .bt (for octovis, or as a later run's
+  /// perception.background_map). Throws std::logic_error before backgroundReady(),
+  /// std::runtime_error when the file cannot be written.
+  void saveBackground(const std::string& path) const;
 
  private:
   struct Impl;
