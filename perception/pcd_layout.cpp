@@ -1,14 +1,14 @@
 #include "pcd_layout.hpp"
 
-#include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "sepmon/common/error.hpp"
 

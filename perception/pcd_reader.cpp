@@ -1,15 +1,9 @@
 #include "sepmon/perception/pcd_reader.hpp"
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdlib>
-#include <cstring>
+#include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <limits>
-#include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include <pcl/io/pcd_io.h>
