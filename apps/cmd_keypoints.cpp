@@ -89,10 +89,14 @@ nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
   for (const perception::SegmentUncertainty& u : typeB.pairs) {
     if (u.segment < 0 || u.samples < 2) continue;
     const geometry::Segment& seg = skeleton.segments()[static_cast<std::size_t>(u.segment)];
-    nlohmann::json j = {
-        {"name", seg.name}, {"samples", u.samples}, {"mean_length", u.mean_length_m},
-        {"u", u.u_m},       {"u_rel", u.u_rel},     {"reliable", u.reliable},
-        {"jump", u.jump}};
+    nlohmann::json j = {{"name", seg.name},
+                        {"samples", u.samples},
+                        {"mean_length", u.mean_length_m},
+                        {"u", u.u_m},
+                        {"u_rel", u.u_rel},
+                        {"u_type_a", u.u_type_a_m},
+                        {"reliable", u.reliable},
+                        {"jump", u.jump}};
     if (h.valid[static_cast<std::size_t>(seg.a)] && h.valid[static_cast<std::size_t>(seg.b)])
       j["length"] =
           (h.p_world[static_cast<std::size_t>(seg.a)] - h.p_world[static_cast<std::size_t>(seg.b)])

@@ -41,49 +41,57 @@ int findKeypoint(const geometry::Skeleton& s, const char* name) {
 }  // namespace
 
 struct ConservationEstimator::PairState {
-  // Sliding window (ring buffer) of inlier lengths, with running sums about `shift`.
-  std::vector<double> ring;
+  // Sliding window (ring buffer) of inlier lengths, with running sums about `shift`, and of the
+  // length variance each one's Type A covariance predicts (type_a).
+  std::vector<double> ring, ring_type_a;
   std::size_t head = 0, size = 0;
-  double shift = 0.0, sum = 0.0, sum2 = 0.0;
+  double shift = 0.0, sum = 0.0, sum2 = 0.0, sum_type_a = 0.0;
   // Robust gate (median, 1.4826·MAD) of the window, refreshed every few samples.
   double centre = 0.0, scale = 0.0;
   int since_refresh = 0;
   bool gated = false;
-  // The last jump_frames lengths, outliers included: the change detector.
-  std::vector<double> recent;
+  // The last jump_frames lengths (and their Type A variances), outliers included: the change
+  // detector.
+  std::vector<double> recent, recent_type_a;
   std::size_t recent_head = 0;
   int outliers = 0;
   int last_jump_frame = std::numeric_limits<int>::min() / 2;
   bool jump_ever = false;
   // Whole run: Welford of the current level, pooled sums of closed levels.
   long level_n = 0;
-  double level_mean = 0.0, level_m2 = 0.0;
+  double level_mean = 0.0, level_m2 = 0.0, level_type_a = 0.0;
   long closed_n = 0, closed_levels = 0;
-  double closed_sum = 0.0, closed_m2 = 0.0;
+  double closed_sum = 0.0, closed_m2 = 0.0, closed_type_a = 0.0;
 
-  void push(double L) {
+  void push(double L, double type_a) {
     if (size == 0) shift = L;
     if (size == ring.size()) {
       const double old = ring[head] - shift;
       sum -= old;
       sum2 -= old * old;
+      sum_type_a -= ring_type_a[head];
     } else {
       ++size;
     }
     ring[head] = L;
+    ring_type_a[head] = type_a;
     head = (head + 1) % ring.size();
     sum += L - shift;
     sum2 += (L - shift) * (L - shift);
+    sum_type_a += type_a;
+    level_type_a += type_a;
     ++level_n;
     const double d = L - level_mean;
     level_mean += d / static_cast<double>(level_n);
     level_m2 += d * (L - level_mean);
   }
-  void remember(double L, std::size_t capacity) {
+  void remember(double L, double type_a, std::size_t capacity) {
     if (recent.size() < capacity) {
       recent.push_back(L);
+      recent_type_a.push_back(type_a);
     } else {
       recent[recent_head] = L;
+      recent_type_a[recent_head] = type_a;
       recent_head = (recent_head + 1) % recent.size();
     }
   }
@@ -93,14 +101,18 @@ struct ConservationEstimator::PairState {
     const double n = static_cast<double>(size);
     return std::max(0.0, (sum2 - sum * sum / n) / (n - 1.0));
   }
+  double windowTypeA() const {
+    return size > 0 ? std::max(0.0, sum_type_a / static_cast<double>(size)) : 0.0;
+  }
   // Exact sums and the robust gate from the window's contents.
   void refresh(std::vector<double>& scratch) {
     scratch.assign(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(size));
-    sum = sum2 = 0.0;
+    sum = sum2 = sum_type_a = 0.0;
     for (double v : scratch) {
       sum += v - shift;
       sum2 += (v - shift) * (v - shift);
     }
+    for (std::size_t i = 0; i < size; ++i) sum_type_a += ring_type_a[i];
     centre = median(scratch);
     for (double& v : scratch) v = std::abs(v - centre);
     scale = std::max(kMinScale_m, kMadToSigma * median(scratch));
@@ -112,12 +124,13 @@ struct ConservationEstimator::PairState {
       closed_n += level_n;
       closed_sum += level_mean * static_cast<double>(level_n);
       closed_m2 += level_m2;
+      closed_type_a += level_type_a;
       ++closed_levels;
     }
     level_n = 0;
-    level_mean = level_m2 = 0.0;
+    level_mean = level_m2 = level_type_a = 0.0;
     size = head = 0;
-    sum = sum2 = 0.0;
+    sum = sum2 = sum_type_a = 0.0;
     gated = false;
   }
 };
@@ -255,11 +268,14 @@ ConservationEstimator::ConservationEstimator(const geometry::Skeleton& skeleton,
   state_.resize(pairs_.size());
   for (PairState& s : state_) {
     s.ring.assign(static_cast<std::size_t>(config_.window_frames), 0.0);
+    s.ring_type_a.assign(s.ring.size(), 0.0);
     s.recent.reserve(static_cast<std::size_t>(config_.jump_frames));
+    s.recent_type_a.reserve(static_cast<std::size_t>(config_.jump_frames));
   }
   scratch_.reserve(static_cast<std::size_t>(config_.window_frames));
   mean_.resize(pairs_.size());
   var_.resize(pairs_.size());
+  type_a_.resize(pairs_.size());
   count_.resize(pairs_.size());
   window_.pairs.resize(pairs_.size());
   window_.sigma_m.assign(static_cast<std::size_t>(skeleton_.numKeypoints()), 0.0);
@@ -285,16 +301,28 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     const auto a = static_cast<std::size_t>(p.a), b = static_cast<std::size_t>(p.b);
     if (!obs.valid[a] || !obs.valid[b]) continue;
     if (((obs.anchors[a] >> b) & 1U) != 0 || ((obs.anchors[b] >> a) & 1U) != 0) continue;
-    const double L = (obs.p_world[a] - obs.p_world[b]).norm();
+    const Vec3 d = obs.p_world[a] - obs.p_world[b];
+    const double L = d.norm();
     if (!std::isfinite(L)) continue;
-    s.remember(L, static_cast<std::size_t>(config_.jump_frames));
+    // The length variance the Type A covariances predict: their sum S along the bone. The
+    // measured direction tilts towards the error, which adds about tr(P S P S)/L² (P: the
+    // projection across the bone) to uᵀSu; that first-order bias is taken off.
+    double type_a = 0.0;
+    if (L > 0.0 && a < obs.cov.size() && b < obs.cov.size()) {
+      const Vec3 u = d / L;
+      const Mat3 S = obs.cov[a] + obs.cov[b];
+      const Mat3 PS = (Mat3::Identity() - u * u.transpose()) * S;
+      type_a = u.dot(S * u) - (PS * PS).trace() / (L * L);
+      if (!std::isfinite(type_a) || type_a < 0.0) type_a = 0.0;
+    }
+    s.remember(L, type_a, static_cast<std::size_t>(config_.jump_frames));
     if (!s.gated) {
-      s.push(L);
+      s.push(L, type_a);
       if (static_cast<int>(s.size) >= config_.min_gate_samples) s.refresh(scratch_);
       continue;
     }
     if (std::abs(L - s.centre) <= config_.outlier_mad_k * s.scale) {
-      s.push(L);
+      s.push(L, type_a);
     } else {
       ++s.outliers;
     }
@@ -309,10 +337,12 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     s.jump_ever = true;
     s.last_jump_frame = frames_;
     s.restart();
-    for (double v : s.recent) {
-      if (std::abs(v - recent) < std::abs(v - s.centre)) s.push(v);
+    for (std::size_t j = 0; j < s.recent.size(); ++j) {
+      const double v = s.recent[j];
+      if (std::abs(v - recent) < std::abs(v - s.centre)) s.push(v, s.recent_type_a[j]);
     }
     s.recent.clear();
+    s.recent_type_a.clear();
     s.recent_head = 0;
   }
 
@@ -330,20 +360,22 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     u.mean_length_m = m;
     u.u_m = std::sqrt(v);
     u.u_rel = m > 0.0 ? u.u_m / m : 0.0;
+    u.u_type_a_m = std::sqrt(s.windowTypeA());
     u.reliable = u.samples >= config_.warmup_frames;
     mean_[i] = m;
     var_[i] = v;
+    type_a_[i] = s.windowTypeA();
     count_[i] = u.samples;
   }
   window_.frames = frames_;
-  if (frames_ % config_.solve_every_frames == 0) solve(window_, mean_, var_, count_);
+  if (frames_ % config_.solve_every_frames == 0) solve(window_, mean_, var_, type_a_, count_);
 }
 
 ConservationReport ConservationEstimator::wholeRun() const {
   ConservationReport r;
   r.frames = frames_;
   r.pairs.resize(pairs_.size());
-  std::vector<double> mean(pairs_.size()), var(pairs_.size());
+  std::vector<double> mean(pairs_.size()), var(pairs_.size()), type_a(pairs_.size());
   std::vector<int> n(pairs_.size());
   for (std::size_t i = 0; i < pairs_.size(); ++i) {
     const PairState& s = state_[i];
@@ -360,18 +392,21 @@ ConservationReport ConservationEstimator::wholeRun() const {
     const double v = total > levels ? (s.closed_m2 + s.level_m2) / (total - levels) : 0.0;
     u.u_m = std::sqrt(v);
     u.u_rel = u.mean_length_m > 0.0 ? u.u_m / u.mean_length_m : 0.0;
+    type_a[i] = total > 0 ? std::max(0.0, (s.closed_type_a + s.level_type_a) / total) : 0.0;
+    u.u_type_a_m = std::sqrt(type_a[i]);
     u.reliable = total >= config_.warmup_frames;
     // The pooled mean of the current level sets the length scale of the short-pair correction.
     mean[i] = s.level_n > 0 ? s.level_mean : u.mean_length_m;
     var[i] = v;
     n[i] = u.samples;
   }
-  solve(r, mean, var, n);
+  solve(r, mean, var, type_a, n);
   return r;
 }
 
 void ConservationEstimator::solve(ConservationReport& report, const std::vector<double>& mean,
-                                  const std::vector<double>& var, const std::vector<int>& n) const {
+                                  const std::vector<double>& var, const std::vector<double>& type_a,
+                                  const std::vector<int>& n) const {
   const int K = skeleton_.numKeypoints();
   report.sigma_m.assign(static_cast<std::size_t>(K), 0.0);
   report.sigma_known.assign(static_cast<std::size_t>(K), false);
@@ -395,13 +430,19 @@ void ConservationEstimator::solve(ConservationReport& report, const std::vector<
   report.reliable = reliable && !rows.empty();
   if (rows.empty()) return;
   const auto m = static_cast<Eigen::Index>(rows.size());
-  VecX s2(m);
+  // Per pair: the measured s² (short-pair corrected), the part of it the Type A covariances
+  // explain along the bone, and the excess, which is what the unknowns σ_a² + σ_b² model.
+  VecX s2(m), s2_type_a(m), excess(m);
   for (Eigen::Index r = 0; r < m; ++r) {
     const std::size_t i = rows[static_cast<std::size_t>(r)];
     s2(r) = pairVarianceFromLengths(mean[i], var[i]);
+    s2_type_a(r) = type_a[i];
+    excess(r) = s2(r) - type_a[i];
   }
-  const double level = std::max(1e-12, 0.5 * s2.mean());
-  // Two passes: equations weighted by 1/sd(s²) with sd(s²) = s²·sqrt(2/(n-1)), first from the
+  const double scale = std::max(1e-12, 0.5 * s2.mean());  // the weights' floor
+  const double level = std::max(1e-12, 0.5 * excess.cwiseMax(0.0).mean());
+  // Two passes: equations weighted by 1/sd(s²) with sd(s²) = s²·sqrt(2/(n-1)) (the sampling
+  // error is that of the whole measured variance, not only of its excess), first from the
   // measured s², then from the fitted ones (measured weights favour low-variance draws).
   VecX x = VecX::Constant(unknowns, level);
   for (int pass = 0; pass < 2; ++pass) {
@@ -412,12 +453,12 @@ void ConservationEstimator::solve(ConservationReport& report, const std::vector<
       const std::size_t i = rows[static_cast<std::size_t>(r)];
       const int ca = column[static_cast<std::size_t>(pairs_[i].a)];
       const int cb = column[static_cast<std::size_t>(pairs_[i].b)];
-      const double predicted = pass == 0 ? s2(r) : x(ca) + x(cb);
-      const double sd = std::max(predicted, 0.01 * level) * std::sqrt(2.0 / (n[i] - 1));
+      const double predicted = pass == 0 ? s2(r) : x(ca) + x(cb) + s2_type_a(r);
+      const double sd = std::max(predicted, 0.01 * scale) * std::sqrt(2.0 / (n[i] - 1));
       const double w = 1.0 / sd;
       A(r, ca) = w;
       A(r, cb) = w;
-      b(r) = w * s2(r);
+      b(r) = w * excess(r);
       mean_w2 += w * w / static_cast<double>(m);
     }
     const double wp = std::sqrt(config_.prior_weight * mean_w2);
@@ -436,8 +477,7 @@ void ConservationEstimator::solve(ConservationReport& report, const std::vector<
 }
 
 Mat3 combinedCovariance(const Mat3& cov_type_a, double sigma_type_b_m) {
-  const double excess = sigma_type_b_m * sigma_type_b_m - cov_type_a.trace() / 3.0;
-  return excess > 0.0 ? Mat3(cov_type_a + excess * Mat3::Identity()) : cov_type_a;
+  return cov_type_a + sigma_type_b_m * sigma_type_b_m * Mat3::Identity();
 }
 
 Mat3 ConservationEstimator::typeBCovariance(int k) const {

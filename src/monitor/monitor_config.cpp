@@ -98,6 +98,7 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
   c.lifting.correlated_depth_noise =
       m.boolean("correlated_depth_noise", c.lifting.correlated_depth_noise);
   c.bone_length_check = m.boolean("bone_length_check", c.bone_length_check);
+  c.triangulation.gate_depth = m.number("depth_gate", c.triangulation.gate_depth, 0.1, 1000.0);
   c.conservation.window_frames =
       static_cast<int>(m.integer("window_frames", c.conservation.window_frames, 10, 1000000));
   c.conservation.warmup_frames =

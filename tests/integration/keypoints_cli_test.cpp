@@ -225,11 +225,10 @@ TEST_F(KeypointsCliTest, TypeBCovariancesAppearOnceTheEstimatorIsReliableAndOnly
       EXPECT_EQ(k.contains("cov_combined"), reliable && k.contains("sigma_b"));
       if (!k.contains("cov_combined")) continue;
       ++combined;
-      // Σ_combined − Σ_A = max(0, σ_B² − tr(Σ_A)/3)·I: never smaller than Type A.
+      // Σ_combined − Σ_A = σ_B²·I (σ_B is the excess over Type A): never smaller than Type A.
       const Mat3 extra = matrix(k["cov_combined"]) - matrix(k["cov"]);
       const double s2 = k["sigma_b"].get<double>() * k["sigma_b"].get<double>();
-      const double expected = std::max(0.0, s2 - matrix(k["cov"]).trace() / 3.0);
-      EXPECT_NEAR((extra - expected * Mat3::Identity()).norm(), 0.0, 1e-12 + 1e-9 * expected);
+      EXPECT_NEAR((extra - s2 * Mat3::Identity()).norm(), 0.0, 1e-12 + 1e-9 * s2);
     }
   }
   // The warm-up is 8 samples per segment: the estimate can be reliable from the 8th frame on

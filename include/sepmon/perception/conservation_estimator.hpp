@@ -1,8 +1,10 @@
 #pragma once
 // Type B keypoint uncertainty from a conservation property (DESIGN.md §6): a bone's length is
 // constant, so the spread of its measured length is the tracking uncertainty of the segment,
-// u_s = std(L_s), and with independent isotropic keypoint errors var(L_s) = σ_a² + σ_b².
-// The per-keypoint σ² are solved from all segments by non-negative least squares.
+// u_s = std(L_s). Part of that spread is what the keypoints' Type A covariances predict along
+// the bone, u_A² = mean over the window of uᵀ(Σ_a + Σ_b)u; Type B is the rest. With independent
+// isotropic extra errors var(L_s) − u_A² = σ_a² + σ_b², and the per-keypoint σ² are solved from
+// all segments by non-negative least squares.
 #include <utility>
 #include <vector>
 
@@ -53,16 +55,18 @@ struct SegmentUncertainty {
   int segment = -1;  // skeleton segment, -1 for a rigid pair
   int samples = 0;   // inlier lengths in the estimate
   double mean_length_m = 0.0;
-  double u_m = 0.0;       // std of the measured length
-  double u_rel = 0.0;     // u_m / mean_length_m
-  bool reliable = false;  // samples >= warmup_frames
-  bool jump = false;      // the length jumped (within the window; ever for the run)
-  int outliers = 0;       // rejected lengths
+  double u_m = 0.0;         // std of the measured length
+  double u_rel = 0.0;       // u_m / mean_length_m
+  double u_type_a_m = 0.0;  // the part of u_m the Type A covariances predict (along the bone)
+  bool reliable = false;    // samples >= warmup_frames
+  bool jump = false;        // the length jumped (within the window; ever for the run)
+  int outliers = 0;         // rejected lengths
 };
 
 struct ConservationReport {
   std::vector<SegmentUncertainty> pairs;  // one per ConservationEstimator::pairs()
-  std::vector<double> sigma_m;            // per keypoint σ (m, per axis); 0 where unknown
+  std::vector<double> sigma_m;            // per keypoint Type B σ (m, per axis): the error
+                                          // beyond Type A; 0 where unknown or none
   std::vector<bool> sigma_known;          // the keypoint is on a pair with data
   std::vector<bool> sigma_reliable;       // ... and on a pair past its warm-up
   bool reliable = false;                  // every pair with data is past its warm-up
@@ -78,10 +82,9 @@ VecX solveNonNegativeLeastSquares(const MatX& A, const VecX& b);
 /// short pairs var(L) ≈ s² + s⁴/L² exceeds s² noticeably.
 double pairVarianceFromLengths(double mean_length, double var_length);
 
-/// Type A and Type B together, as the monitor combines them: the isotropic Type B variance
-/// σ_B² adds only what the Type A covariance does not already explain, i.e.
-/// Σ = Σ_A + max(0, σ_B² − tr(Σ_A)/3)·I (σ_B is the spread of the measurements themselves,
-/// which already contains the sensor noise).
+/// Type A and Type B together, as the monitor combines them: Σ = Σ_A + σ_B²·I. σ_B is already
+/// the excess over what Type A explains (the estimator subtracts Type A along each bone), so
+/// the two add.
 Mat3 combinedCovariance(const Mat3& cov_type_a, double sigma_type_b_m);
 
 /// Sliding-window and whole-run conservation estimates. add() once per frame: the length
@@ -118,8 +121,10 @@ class ConservationEstimator {
 
  private:
   struct PairState;
+  // mean, var: the pairs' length statistics; type_a: their mean along-bone Type A variance.
   void solve(ConservationReport& report, const std::vector<double>& mean,
-             const std::vector<double>& var, const std::vector<int>& n) const;
+             const std::vector<double>& var, const std::vector<double>& type_a,
+             const std::vector<int>& n) const;
 
   geometry::Skeleton skeleton_;
   ConservationConfig config_;
@@ -129,7 +134,7 @@ class ConservationEstimator {
   int frames_ = 0;
   // Workspace.
   std::vector<double> scratch_;
-  std::vector<double> mean_, var_;
+  std::vector<double> mean_, var_, type_a_;
   std::vector<int> count_;
 };
 

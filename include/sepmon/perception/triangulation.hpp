@@ -29,11 +29,14 @@ struct ViewObservation {
 struct TriangulationConfig {
   int max_iterations = 10;
   double step_tolerance_m = 1e-7;
-  // Consistency gates (chi-square quantiles at 99.9 %): 2D views whose reprojection error is
-  // larger are dropped (with three or more views), depth estimates further from the 2D
-  // solution are not fused, and two views whose rays miss each other are inconsistent.
-  double gate_2d = 13.82;      // chi2(2)
-  double gate_depth = 10.83;   // chi2(1) on a camera's depth; chi2(3) = 16.27 between two
+  // Consistency gates (chi-square quantiles): 2D views whose reprojection error is larger are
+  // dropped (with three or more views), depth estimates further from the 2D solution are not
+  // fused, and two views whose rays miss each other are inconsistent. The depth gate is at
+  // 95 %, not 99.9 %: a lifted depth errs with a heavy tail (the window found part of another
+  // surface), and the depths that pass a wide gate pull the fused point with a covariance
+  // that does not show it; dropping a good depth costs only precision (docs/keypoints.md).
+  double gate_2d = 13.82;      // chi2(2), 99.9 %
+  double gate_depth = 3.84;    // chi2(1), 95 %, on a camera's depth; chi2(3) = 16.27 between two
   double gate_lifted = 16.27;  // lifted points
   double gate_pair = 10.83;    // chi2(1)
   bool use_depth = true;       // fuse lifted depth estimates when available

@@ -42,7 +42,8 @@ struct NoisyStream {
     for (std::size_t k = 0; k < 25; ++k) {
       if (u(rng) < p_missing) continue;
       const Vec3 e(g(rng), g(rng), g(rng));
-      obs.set(static_cast<int>(k), truth[k] + sigma[k] * e, Mat3::Identity(), 1.0,
+      // No Type A covariance: the whole spread is Type B.
+      obs.set(static_cast<int>(k), truth[k] + sigma[k] * e, Mat3::Zero(), 1.0,
               KeypointSource::kTriangulated, 2);
     }
     if (u(rng) < p_outlier) {
@@ -52,6 +53,30 @@ struct NoisyStream {
     return obs;
   }
 };
+
+// Covariance of the per-keypoint variances x = σ² that the weighted least squares solves,
+// Cov(x) = (AᵀWA)⁻¹ with W = diag(1/var(s²_p)) and var(s²_p) = 2·s2_total_p²/(n_p - 1): the
+// sampling error of each pair's measured length variance (its whole variance, Type A included).
+// `col` maps keypoints to the unknowns (-1: on no pair).
+MatX solveCovariance(const std::vector<LengthPair>& pairs, const std::vector<double>& s2_total,
+                     const ConservationReport& run, std::vector<int>* col) {
+  col->assign(25, -1);
+  int unknowns = 0;
+  for (const LengthPair& p : pairs)
+    for (int k : {p.a, p.b})
+      if ((*col)[static_cast<std::size_t>(k)] < 0) (*col)[static_cast<std::size_t>(k)] = unknowns++;
+  MatX AtWA = MatX::Zero(unknowns, unknowns);
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const double var_s2 = 2.0 * s2_total[i] * s2_total[i] / (run.pairs[i].samples - 1);
+    const int a = (*col)[static_cast<std::size_t>(pairs[i].a)],
+              b = (*col)[static_cast<std::size_t>(pairs[i].b)];
+    AtWA(a, a) += 1.0 / var_s2;
+    AtWA(b, b) += 1.0 / var_s2;
+    AtWA(a, b) += 1.0 / var_s2;
+    AtWA(b, a) += 1.0 / var_s2;
+  }
+  return AtWA.ldlt().solve(MatX::Identity(unknowns, unknowns));
+}
 
 TEST(ConservationEstimatorTest, RecoversInjectedPerKeypointSigmaWithin15Percent) {
   NoisyStream stream;
@@ -72,24 +97,12 @@ TEST(ConservationEstimatorTest, RecoversInjectedPerKeypointSigmaWithin15Percent)
   // gives the standard error of each σ̂_k = sqrt(x_k); asserting it below 5 % of σ_k makes the 15 %
   // tolerance at least 3 standard errors, so a pass is not luck.
   const auto& pairs = estimator.pairs();
-  std::vector<int> col(25, -1);
-  int unknowns = 0;
-  for (const LengthPair& p : pairs)
-    for (int k : {p.a, p.b})
-      if (col[static_cast<std::size_t>(k)] < 0) col[static_cast<std::size_t>(k)] = unknowns++;
-  MatX AtWA = MatX::Zero(unknowns, unknowns);
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    const double s2 = std::pow(stream.sigma[static_cast<std::size_t>(pairs[i].a)], 2) +
-                      std::pow(stream.sigma[static_cast<std::size_t>(pairs[i].b)], 2);
-    const double var_s2 = 2.0 * s2 * s2 / (run.pairs[i].samples - 1);
-    const int a = col[static_cast<std::size_t>(pairs[i].a)],
-              b = col[static_cast<std::size_t>(pairs[i].b)];
-    AtWA(a, a) += 1.0 / var_s2;
-    AtWA(b, b) += 1.0 / var_s2;
-    AtWA(a, b) += 1.0 / var_s2;
-    AtWA(b, a) += 1.0 / var_s2;
-  }
-  const MatX cov_x = AtWA.ldlt().solve(MatX::Identity(unknowns, unknowns));
+  std::vector<double> s2(pairs.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    s2[i] = std::pow(stream.sigma[static_cast<std::size_t>(pairs[i].a)], 2) +
+            std::pow(stream.sigma[static_cast<std::size_t>(pairs[i].b)], 2);
+  std::vector<int> col;
+  const MatX cov_x = solveCovariance(pairs, s2, run, &col);
 
   int checked = 0;
   double worst = 0.0;
@@ -125,6 +138,90 @@ TEST(ConservationEstimatorTest, RecoversInjectedPerKeypointSigmaWithin15Percent)
     EXPECT_NEAR(u.u_rel, u.u_m / 0.27, 1e-3);
     EXPECT_GT(u.outliers, 0);  // the injected gross errors were rejected, not averaged in
   }
+}
+
+TEST(ConservationEstimatorTest, TypeBIsTheLengthSpreadBeyondWhatTypeAPredictsAlongEachBone) {
+  // Each keypoint is seen along its own 'camera ray' with a depth error of 16 mm at the far end
+  // of the person's path and 8 mm at the near end (a D435 at 2.1 and 1.5 m; lateral 4 mm): the
+  // Type A covariance, anisotropic, changing over the run, and honest. Some keypoints carry an
+  // extra isotropic error that Type A does not describe: 12 mm on the right arm and hip, 0
+  // elsewhere. The estimator must find the extra error alone, so that Type A + B is honest.
+  // The along-bone expansion holds for pairs much longer than their error; pairs shorter than
+  // ten times their whole error (the skull's, the pelvis's) are second order and not checked,
+  // nor are keypoints on them only.
+  const std::vector<int> extra_on{3, 4, 9};  // RElbow, RWrist, RHip
+  std::vector<double> extra(25, 0.0);
+  for (int k : extra_on) extra[static_cast<std::size_t>(k)] = 0.012;
+  std::vector<Vec3> ray(25);
+  std::mt19937 rng(777);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (Vec3& r : ray) r = Vec3(g(rng), g(rng), 0.3 * g(rng)).normalized();
+  auto typeA = [&](std::size_t k, int frame) {
+    const double depth = 0.012 + 0.004 * std::sin(2.0 * M_PI * frame / 900.0);
+    const double lateral = 0.004;
+    return Mat3(lateral * lateral * Mat3::Identity() +
+                (depth * depth - lateral * lateral) * ray[k] * ray[k].transpose());
+  };
+  ConservationConfig config;
+  config.solve_every_frames = 1000;  // only the whole-run estimate is checked
+  ConservationEstimator estimator(body25(), config);
+  const int frames = 15000;
+  // Per pair, the mean along-bone Type A variance of the stream (for the expected sampling
+  // error), accumulated beside the estimator.
+  const auto& pairs = estimator.pairs();
+  std::vector<double> along(pairs.size(), 0.0), length(pairs.size(), 0.0), trace(pairs.size(), 0.0);
+  HumanObservation obs;
+  for (int i = 0; i < frames; ++i) {
+    const std::vector<Vec3> truth = testing::walkingBody25(i / 30.0);
+    obs.reset(PoseModel::kBody25, 25);
+    for (std::size_t k = 0; k < 25; ++k) {
+      const Mat3 cov = typeA(k, i);
+      const Vec3 e_a = Eigen::LLT<Mat3>(cov).matrixL() * Vec3(g(rng), g(rng), g(rng));
+      const Vec3 e_b = extra[k] * Vec3(g(rng), g(rng), g(rng));
+      obs.set(static_cast<int>(k), truth[k] + e_a + e_b, cov, 1.0, KeypointSource::kLifted, 1);
+    }
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto a = static_cast<std::size_t>(pairs[p].a), b = static_cast<std::size_t>(pairs[p].b);
+      const Vec3 u = (truth[a] - truth[b]).normalized();
+      along[p] += u.dot((obs.cov[a] + obs.cov[b]) * u) / frames;
+      length[p] += (truth[a] - truth[b]).norm() / frames;
+      trace[p] += (obs.cov[a] + obs.cov[b]).trace() / frames;
+    }
+    estimator.add(obs);
+  }
+  const ConservationReport run = estimator.wholeRun();
+  ASSERT_TRUE(run.reliable);
+  std::vector<double> s2(pairs.size());
+  std::vector<bool> linear(25, false);
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    s2[p] = along[p] + std::pow(extra[static_cast<std::size_t>(pairs[p].a)], 2) +
+            std::pow(extra[static_cast<std::size_t>(pairs[p].b)], 2);
+    if (length[p] < 10.0 * std::sqrt(trace[p] + s2[p] - along[p])) continue;
+    linear[static_cast<std::size_t>(pairs[p].a)] = linear[static_cast<std::size_t>(pairs[p].b)] =
+        true;
+    // The pair reports what its Type A predicts along the true bone. What is left of the
+    // measured direction's tilt is of order (σ/L)² ≤ 1 % of the pair's variance.
+    EXPECT_NEAR(std::pow(run.pairs[p].u_type_a_m, 2), along[p], 0.02 * s2[p]) << p;
+  }
+  std::vector<int> col;
+  const MatX cov_x = solveCovariance(pairs, s2, run, &col);
+  int checked = 0;
+  for (std::size_t k = 0; k < 25; ++k) {
+    if (col[k] < 0) continue;
+    ASSERT_TRUE(run.sigma_known[k]);
+    if (!linear[k]) continue;
+    // In variance space, so that the keypoints without an extra error are tested too: the
+    // estimate within 4 standard errors of the injected σ². (The NNLS bound at 0 only pulls
+    // the no-extra estimates toward the truth.)
+    const double se = std::sqrt(cov_x(col[k], col[k]));
+    const double est2 = run.sigma_m[k] * run.sigma_m[k], truth2 = extra[k] * extra[k];
+    std::printf("  %-10s extra %.4f est %.4f  SE(sigma^2) %.2e\n",
+                body25().keypointNames()[k].c_str(), extra[k], run.sigma_m[k], se);
+    EXPECT_LT(se, 0.25 * 0.012 * 0.012) << "test design: " << body25().keypointNames()[k];
+    EXPECT_NEAR(est2, truth2, 4.0 * se) << body25().keypointNames()[k];
+    ++checked;
+  }
+  EXPECT_GE(checked, 14);  // neck, shoulders, arms, hips, legs (not the skull nor the feet)
 }
 
 TEST(ConservationEstimatorTest, SlidingWindowTracksTheRecentFrames) {
