@@ -10,6 +10,7 @@
 #include "bag_input.hpp"
 #include "command.hpp"
 #include "sepmon/io/recording.hpp"
+#include "sepmon/io/rig.hpp"
 #include "sepmon/monitor/monitor_config.hpp"
 #include "sepmon/perception/cloud_fusion.hpp"
 #include "sepmon/perception/pcd_reader.hpp"
@@ -60,7 +61,10 @@ int runToPcd(const ConvertArgs& args) {
     throw InputError("output folder exists and is not empty (use --overwrite)", dir);
   fs::create_directories(dir + "/clouds");
   const auto copy = fs::copy_options::overwrite_existing | fs::copy_options::recursive;
-  for (const char* item : {"rig.yaml", "frames.csv", "robot", "groundtruth"})
+  // rig.yaml is written anew, not copied: its URDF and package paths may be relative to the
+  // recording's folder and must resolve from the new one.
+  io::writeRig(rec.rig(), dir + "/rig.yaml");
+  for (const char* item : {"frames.csv", "robot", "groundtruth"})
     if (fs::exists(rec_dir + "/" + item)) fs::copy(rec_dir + "/" + item, dir + "/" + item, copy);
   const auto& cameras = rec.rig().cameras;
   perception::CloudFuser fuser(cameras, config.filter);

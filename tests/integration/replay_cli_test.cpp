@@ -15,6 +15,7 @@
 #include "../unit/perception/surface_points_support.hpp"
 #include "cli_support.hpp"
 #include "sepmon/geometry/robot_model.hpp"
+#include "sepmon/io/rig.hpp"
 #include "sepmon/monitor/frame_record.hpp"
 #include "sepmon/monitor/monitor.hpp"
 #include "sepmon/monitor/pcd_source.hpp"
@@ -190,6 +191,20 @@ TEST(ReplayCliTest, SavesTheLearnedBackgroundForOctovisAndALaterRun) {
                                     out),
             0)
       << sepmon::test::readText(out);
+  {
+    // Converted into a folder at another depth, the rig's relative URDF path still resolves
+    // (rig.yaml is rewritten, not copied).
+    ASSERT_EQ(sepmon::test::runSepmon("convert " + dir + "/empty --to-pcd " + dir +
+                                          "/deeper/still/pcd --config " + dir + "/learn.yaml",
+                                      out),
+              0)
+        << sepmon::test::readText(out);
+    const sepmon::io::Rig original = sepmon::io::readRig(dir + "/empty/rig.yaml");
+    const sepmon::io::Rig moved = sepmon::io::readRig(dir + "/deeper/still/pcd/rig.yaml");
+    EXPECT_TRUE(fs::exists(moved.robot.urdf)) << moved.robot.urdf;
+    EXPECT_TRUE(fs::equivalent(moved.robot.urdf, original.robot.urdf));
+    EXPECT_EQ(moved.cameras.size(), original.cameras.size());
+  }
   // Too few frames to learn: a runtime failure naming the option, after the results.
   EXPECT_EQ(sepmon::test::runSepmon("replay " + dir + "/pcd --config " + dir +
                                         "/learn.yaml --trials 1000 --quiet --frames 5 "
