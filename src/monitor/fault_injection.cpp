@@ -1,7 +1,9 @@
 #include "sepmon/monitor/fault_injection.hpp"
 
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <utility>
 
 #include "sepmon/common/error.hpp"
 #include "sepmon/uncertainty/random_stream.hpp"
@@ -107,6 +109,13 @@ void FaultInjector::apply(FrameInput& frame) {
             cam.depth_ok = false;
             cam.depth_fault = "injected dropout";
             cam.openpose.reset();
+            if (frame.cloud && c < frame.cloud->status.size()) {
+              // A prepared cloud (PCD input): the camera reports its part missing. A copy, so
+              // that the source's buffer stays as read.
+              auto copy = std::make_shared<perception::FusedCloud>(*frame.cloud);
+              copy->status[c] = perception::CameraFrameStatus::kMissing;
+              frame.cloud = std::move(copy);
+            }
             note("dropout of " + name);
             break;
           case FaultKind::kStall:
@@ -117,7 +126,11 @@ void FaultInjector::apply(FrameInput& frame) {
             note("late frame of " + name);
             break;
           case FaultKind::kCorrupt:
-            if (cam.depth_ok) {
+            if (frame.cloud) {  // a PCD file that cannot be read: the frame has no cloud
+              frame.cloud.reset();
+              frame.cloud_fault = "cloud: injected corrupt PCD file";
+              note("corrupt cloud");
+            } else if (cam.depth_ok) {
               cv::Mat bytes;
               cam.depth.convertTo(bytes, CV_8U, 1.0 / 256.0);
               cam.depth = bytes;  // what a PNG decoded as 8-bit looks like

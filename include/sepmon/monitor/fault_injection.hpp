@@ -5,7 +5,8 @@
 // 0.1 s late), corrupt (depth image of the wrong type), openpose (malformed detections), nan
 // (NaN in the joint states and a keypoint file), joints (joint states missing), order (frame
 // number repeated). A camera-less kind hits every camera. Draws are seeded: the same seed
-// injects the same faults.
+// injects the same faults. On a prepared cloud (PCD input) a dropout marks the camera missing
+// from the frame's cloud, and corrupt removes the cloud as an unreadable file would.
 #include <cstdint>
 #include <string>
 #include <vector>
