@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -53,6 +54,10 @@ nlohmann::json toJson(const monitor::ValidationStats& s) {
   j["coverage_band_3sigma"] = s.coverage_band;
   j["discrepancy"] = s.discrepancy;
   j["q95_normalised_error"] = s.q95_normalised;
+  j["coverage_ci95"] = {s.coverage_ci[0], s.coverage_ci[1]};
+  j["q95_normalised_error_ci95"] = {s.q95_normalised_ci[0], s.q95_normalised_ci[1]};
+  j["discrepancy_ci95"] = {s.discrepancy_ci[0], s.discrepancy_ci[1]};
+  j["bootstrap_block_frames"] = s.bootstrap_block;
   j["mean_expanded_uncertainty"] = s.mean_expanded;
   j["q95_error"] = s.q95_error;
   j["missed_dangers"] = s.missed_dangers;
@@ -60,6 +65,15 @@ nlohmann::json toJson(const monitor::ValidationStats& s) {
   j["unknown"] = s.unknown;
   j["true_dangers"] = s.true_dangers;
   return j;
+}
+
+// The discrepancy's bootstrap interval for the text output.
+std::string discrepancyInterval(const monitor::ValidationStats& s) {
+  if (s.bootstrap_block == 0) return "too few claims for an interval";
+  std::ostringstream os;
+  os << std::setprecision(3) << "95 % bootstrap interval " << 100 * s.discrepancy_ci[0] << "-"
+     << 100 * s.discrepancy_ci[1] << " %";
+  return os.str();
 }
 
 void printText(const monitor::ValidationResult& r) {
@@ -70,8 +84,8 @@ void printText(const monitor::ValidationResult& r) {
             << "coverage of the 95 % interval: " << 100 * s.coverage << " % (±"
             << 100 * s.coverage_band << " % at 3 sigma; " << 100 * s.coverage_all
             << " % including UNKNOWN frames)\n"
-            << "discrepancy: " << 100 * s.discrepancy
-            << " % (q95 |d - d_true|/u = " << s.q95_normalised << ", 1.96 expected)\n"
+            << "discrepancy: " << 100 * s.discrepancy << " % (" << discrepancyInterval(s)
+            << "; q95 |d - d_true|/u = " << s.q95_normalised << ", 1.96 expected)\n"
             << "mean expanded uncertainty " << 1000 * s.mean_expanded << " mm, q95 |error| "
             << 1000 * s.q95_error << " mm\n"
             << "true dangers " << s.true_dangers << ", missed dangers " << s.missed_dangers
@@ -83,10 +97,15 @@ void printMarkdownRow(const std::string& scenario, const std::string& speed,
   std::cout << std::fixed << "| " << scenario << " | " << speed << " | " << s.with_evidence << " / "
             << s.frames << " | " << std::setprecision(1) << 100 * s.coverage << " ± "
             << 100 * s.coverage_band << " | " << 100 * s.coverage_all << " | "
-            << 100 * s.discrepancy << " | " << std::setprecision(2) << s.q95_normalised << " | "
-            << std::setprecision(1) << 1000 * s.mean_expanded << " | " << 1000 * s.q95_error
-            << " | " << s.true_dangers << " | " << s.missed_dangers << " | " << s.false_alarms
-            << " |\n";
+            << 100 * s.discrepancy << std::setprecision(0);
+  if (s.bootstrap_block > 0) {
+    std::cout << " [" << 100 * s.discrepancy_ci[0] << ", " << 100 * s.discrepancy_ci[1] << "]";
+  } else {
+    std::cout << " [—]";
+  }
+  std::cout << " | " << std::setprecision(2) << s.q95_normalised << " | " << std::setprecision(1)
+            << 1000 * s.mean_expanded << " | " << 1000 * s.q95_error << " | " << s.true_dangers
+            << " | " << s.missed_dangers << " | " << s.false_alarms << " |\n";
 }
 
 monitor::ValidationResult validatePair(const std::string& recording_dir,
@@ -134,7 +153,8 @@ int runValidate(const ValidateArgs& args) {
   }
   if (args.markdown) {
     std::cout << "| scenario | speed | frames (with evidence / all) | coverage % (± 3σ) | "
-                 "coverage incl. UNKNOWN % | discrepancy % | q95 |e|/u | mean U mm | q95 |e| mm | "
+                 "coverage incl. UNKNOWN % | discrepancy % [95 % CI] | q95 |e|/u | mean U mm | "
+                 "q95 |e| mm | "
                  "true dangers | missed dangers | false alarms |\n"
                  "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : runs) printMarkdownRow(r.scenario, r.speed, r.stats);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "sepmon/common/error.hpp"
 #include "sepmon/geometry/human_robot_distance.hpp"
@@ -29,12 +30,64 @@ double quantile(std::vector<double> v, double p) {
   return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
 }
 
+// Percentile interval [p_lo, p_hi] of `v`.
+void percentileInterval(const std::vector<double>& v, double p_lo, double p_hi, double out[2]) {
+  out[0] = quantile(v, p_lo);
+  out[1] = quantile(v, p_hi);
+}
+
+// Moving-block bootstrap of the claims' coverage and q95 (ValidationStats' *_ci).
+void bootstrapIntervals(const std::vector<double>& inside, const std::vector<double>& normalised,
+                        double coverage, double k, int block, ValidationStats& s) {
+  const auto n = static_cast<int>(inside.size());
+  const auto m = static_cast<int>(normalised.size());
+  // At least five blocks, or no interval: with fewer, the resamples only repeat the run and the
+  // interval collapses; a shorter block would drop the correlation; and the bootstrap of a 95th
+  // percentile from a few dozen values is itself too narrow (docs/validation.md).
+  if (block < 1 || n < 5 * block) return;
+  s.bootstrap_block = block;
+  std::mt19937_64 rng(20261214);
+  std::vector<double> cov(kBootstrapResamples), q95, draw;
+  q95.reserve(kBootstrapResamples);
+  // One resample of a series: blocks of `b` consecutive values from uniform starts, to length.
+  auto resample = [&](const std::vector<double>& x, std::vector<double>& out) {
+    const int len = static_cast<int>(x.size());
+    const int b = std::min(block, len);
+    std::uniform_int_distribution<int> start(0, len - b);
+    out.clear();
+    while (static_cast<int>(out.size()) < len) {
+      const int i0 = start(rng);
+      for (int i = i0; i < i0 + b && static_cast<int>(out.size()) < len; ++i)
+        out.push_back(x[static_cast<std::size_t>(i)]);
+    }
+  };
+  for (int r = 0; r < kBootstrapResamples; ++r) {
+    resample(inside, draw);
+    double c = 0.0;
+    for (double v : draw) c += v;
+    cov[static_cast<std::size_t>(r)] = c / n;
+    if (m >= 2) {
+      resample(normalised, draw);
+      q95.push_back(quantile(draw, coverage));
+    }
+  }
+  percentileInterval(cov, 0.025, 0.975, s.coverage_ci);
+  if (m < 2) return;
+  percentileInterval(q95, 0.025, 0.975, s.q95_normalised_ci);
+  // The discrepancy |q/k - 1| of the interval's ends; 0 when the interval holds k.
+  const double a = std::fabs(s.q95_normalised_ci[0] / k - 1.0);
+  const double b = std::fabs(s.q95_normalised_ci[1] / k - 1.0);
+  const bool holds_k = s.q95_normalised_ci[0] <= k && k <= s.q95_normalised_ci[1];
+  s.discrepancy_ci[0] = holds_k ? 0.0 : std::min(a, b);
+  s.discrepancy_ci[1] = std::max(a, b);
+}
+
 }  // namespace
 
-ValidationStats computeValidationStats(const std::vector<ValidationFrame>& frames,
-                                       double coverage) {
+ValidationStats computeValidationStats(const std::vector<ValidationFrame>& frames, double coverage,
+                                       int bootstrap_block) {
   ValidationStats s;
-  std::vector<double> normalised, errors;
+  std::vector<double> normalised, errors, inside_claims;
   long covered = 0, covered_all = 0;
   double sum_u = 0.0;
   for (const ValidationFrame& f : frames) {
@@ -54,6 +107,7 @@ ValidationStats computeValidationStats(const std::vector<ValidationFrame>& frame
     if (!f.evidence_complete) continue;
     ++s.with_evidence;
     if (inside) ++covered;
+    inside_claims.push_back(inside ? 1.0 : 0.0);
     sum_u += 0.5 * (f.hi - f.lo);
     errors.push_back(std::fabs(f.d - f.d_true));
     if (f.u_d > 0.0) normalised.push_back(std::fabs(f.d - f.d_true) / f.u_d);
@@ -67,7 +121,9 @@ ValidationStats computeValidationStats(const std::vector<ValidationFrame>& frame
     s.mean_expanded = sum_u / n;
     s.q95_error = quantile(errors, coverage);
     s.q95_normalised = quantile(normalised, coverage);
-    s.discrepancy = std::fabs(s.q95_normalised / normalQuantileTwoSided(coverage) - 1.0);
+    const double k = normalQuantileTwoSided(coverage);
+    s.discrepancy = std::fabs(s.q95_normalised / k - 1.0);
+    bootstrapIntervals(inside_claims, normalised, coverage, k, bootstrap_block, s);
   }
   return s;
 }

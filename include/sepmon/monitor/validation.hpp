@@ -42,8 +42,16 @@ struct ValidationStats {
   double q95_normalised = 0.0;  // q95 of |d − d_true| / u_d (1.96 when u_d is right)
   double mean_expanded = 0.0;   // mean U = (hi − lo)/2, m
   double q95_error = 0.0;       // q95 of |d − d_true|, m
-  long missed_dangers = 0;      // d_true <= λ while the verdict permitted motion
-  long false_alarms = 0;        // UNSAFE while d_true > λ
+  // 95 % intervals of coverage, q95_normalised and discrepancy from a moving-block bootstrap
+  // over the claims in frame order (blocks of bootstrap_block consecutive claims, so that
+  // the correlation between neighbouring frames' errors widens them as it should). With fewer
+  // than five blocks of claims there is no interval: bootstrap_block is 0, the intervals [0, 0].
+  double coverage_ci[2] = {0.0, 0.0};
+  double q95_normalised_ci[2] = {0.0, 0.0};
+  double discrepancy_ci[2] = {0.0, 0.0};
+  int bootstrap_block = 0;
+  long missed_dangers = 0;  // d_true <= λ while the verdict permitted motion
+  long false_alarms = 0;    // UNSAFE while d_true > λ
   long unknown = 0;
   long true_dangers = 0;  // frames with d_true <= λ
 };
@@ -61,8 +69,16 @@ struct ValidationResult {
 ValidationResult validateRun(const io::Recording& recording, const geometry::RobotModel& model,
                              const std::vector<FrameRecord>& records, double coverage = 0.95);
 
-/// Statistics of already compared frames (used per scenario and pooled).
+/// Blocks of the moving-block bootstrap: 30 claims, one second at 30 fps. The errors of
+/// neighbouring frames share the slowly changing parts (Type B window, the pose, the
+/// surface offsets); a second spans their correlation (docs/validation.md).
+constexpr int kBootstrapBlockFrames = 30;
+constexpr int kBootstrapResamples = 1000;
+
+/// Statistics of already compared frames (used per scenario and pooled), with the bootstrap
+/// intervals (deterministic: a fixed seed; bootstrap_block 0: none).
 ValidationStats computeValidationStats(const std::vector<ValidationFrame>& frames,
-                                       double coverage = 0.95);
+                                       double coverage = 0.95,
+                                       int bootstrap_block = kBootstrapBlockFrames);
 
 }  // namespace sepmon::monitor
