@@ -305,14 +305,19 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     const double L = d.norm();
     if (!std::isfinite(L)) continue;
     // The length variance the Type A covariances predict: their sum S along the bone. The
-    // measured direction tilts towards the error, which adds about tr(P S P S)/L² (P: the
-    // projection across the bone) to uᵀSu; that first-order bias is taken off.
+    // measured direction û leans towards the error; to second order in σ/L,
+    // E[ûᵀSû] − uᵀSu = (tr(PSPS) − 2 uᵀSPSu − uᵀSu·tr(PS))/L² (P: the projection across
+    // the bone; 0 for an isotropic S), which is taken off.
     double type_a = 0.0;
     if (L > 0.0 && a < obs.cov.size() && b < obs.cov.size()) {
       const Vec3 u = d / L;
       const Mat3 S = obs.cov[a] + obs.cov[b];
-      const Mat3 PS = (Mat3::Identity() - u * u.transpose()) * S;
-      type_a = u.dot(S * u) - (PS * PS).trace() / (L * L);
+      const Mat3 P = Mat3::Identity() - u * u.transpose();
+      const Mat3 PS = P * S;
+      const double along = u.dot(S * u);
+      const double tilt =
+          ((PS * PS).trace() - 2.0 * u.dot(S * P * S * u) - along * PS.trace()) / (L * L);
+      type_a = along - tilt;
       if (!std::isfinite(type_a) || type_a < 0.0) type_a = 0.0;
     }
     s.remember(L, type_a, static_cast<std::size_t>(config_.jump_frames));
@@ -321,7 +326,10 @@ void ConservationEstimator::add(const HumanObservation& obs) {
       if (static_cast<int>(s.size) >= config_.min_gate_samples) s.refresh(scratch_);
       continue;
     }
-    if (std::abs(L - s.centre) <= config_.outlier_mad_k * s.scale) {
+    // The gate widens with the sample's own Type A: a length as far off as its covariance
+    // says is kept, so that the Type A subtracted for it is matched by its spread (a gate on
+    // the window's MAD alone would trim the noisy frames of a mixed window and hide Type B).
+    if (std::abs(L - s.centre) <= config_.outlier_mad_k * std::sqrt(s.scale * s.scale + type_a)) {
       s.push(L, type_a);
     } else {
       ++s.outliers;

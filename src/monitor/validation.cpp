@@ -44,7 +44,8 @@ void bootstrapIntervals(const std::vector<double>& inside, const std::vector<dou
   // At least five blocks, or no interval: with fewer, the resamples only repeat the run and the
   // interval collapses; a shorter block would drop the correlation; and the bootstrap of a 95th
   // percentile from a few dozen values is itself too narrow (docs/validation.md).
-  if (block < 1 || n < 5 * block) return;
+  // (Both series: every claim for the coverage, those with u_d > 0 for q95.)
+  if (block < 1 || m < 5 * block) return;
   s.bootstrap_block = block;
   std::mt19937_64 rng(20261214);
   std::vector<double> cov(kBootstrapResamples), q95, draw;
@@ -66,13 +67,10 @@ void bootstrapIntervals(const std::vector<double>& inside, const std::vector<dou
     double c = 0.0;
     for (double v : draw) c += v;
     cov[static_cast<std::size_t>(r)] = c / n;
-    if (m >= 2) {
-      resample(normalised, draw);
-      q95.push_back(quantile(draw, coverage));
-    }
+    resample(normalised, draw);
+    q95.push_back(quantile(draw, coverage));
   }
   percentileInterval(cov, 0.025, 0.975, s.coverage_ci);
-  if (m < 2) return;
   percentileInterval(q95, 0.025, 0.975, s.q95_normalised_ci);
   // The discrepancy |q/k - 1| of the interval's ends; 0 when the interval holds k.
   const double a = std::fabs(s.q95_normalised_ci[0] / k - 1.0);

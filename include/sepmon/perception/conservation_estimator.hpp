@@ -18,8 +18,9 @@ namespace sepmon::perception {
 struct ConservationConfig {
   int window_frames = 300;  // sliding window (10 s at 30 fps)
   int warmup_frames = 90;   // samples a segment needs before its estimate is reliable
-  // A length with |L - median| > outlier_mad_k · 1.4826 · MAD of the window is an outlier for
-  // that segment (a wrong detection) and is not used; gating starts once the window has
+  // A length with |L - median| > outlier_mad_k · sqrt((1.4826 · MAD)² + u_A²) is an outlier
+  // for that segment (a wrong detection) and is not used (MAD of the window, u_A² the
+  // sample's own Type A length variance); gating starts once the window has
   // min_gate_samples. The median and MAD are refreshed every gate_refresh_frames samples.
   // (With 60 samples the MAD's own relative error is ≈ 15 %, so a 4.5 gate still sits ≥ 3.8 σ.)
   double outlier_mad_k = 4.5;

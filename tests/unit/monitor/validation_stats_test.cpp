@@ -101,7 +101,8 @@ TEST(ValidationStatsTest, BootstrapIntervalsWidenWithTheCorrelationBetweenFrames
   // exceedances a quantile counts) over the block length of 30, and its own estimate scatters
   // by about sqrt(block/n) ≈ 30 % per run: its half-width/1.96, averaged over 20 runs, is
   // asserted within a factor 2 of the truth. An iid bootstrap (blocks of 1) ignores the
-  // correlation; it must fall below half the truth, or the test cannot tell them apart.
+  // correlation: it estimates the independent-sample SE, sqrt(0.95·0.05/n)/(2φ(1.96)) = 0.108,
+  // while the truth is about 2.3 times that; the block bootstrap must be clearly wider (1.3×).
   std::mt19937_64 rng(11);
   const long n = 300;
   std::vector<double> q95;
@@ -139,7 +140,8 @@ TEST(ValidationStatsTest, BootstrapIntervalsWidenWithTheCorrelationBetweenFrames
               sd_true, sd_block, sd_iid, holds, runs);
   EXPECT_GT(sd_block, 0.5 * sd_true);
   EXPECT_LT(sd_block, 2.0 * sd_true);
-  EXPECT_LT(sd_iid, 0.5 * sd_true);
+  EXPECT_GT(sd_block, 1.3 * sd_iid);
+  EXPECT_NEAR(sd_iid, 0.108, 0.108 / 3);  // the 20-run mean of an estimate scattering ≈ 30 %
 }
 
 TEST(ValidationStatsTest, BootstrapIntervalsNeedFiveBlocksAndMatchTheIndependentCase) {

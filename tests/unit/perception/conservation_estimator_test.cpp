@@ -224,6 +224,83 @@ TEST(ConservationEstimatorTest, TypeBIsTheLengthSpreadBeyondWhatTypeAPredictsAlo
   EXPECT_GE(checked, 14);  // neck, shoulders, arms, hips, legs (not the skull nor the feet)
 }
 
+TEST(ConservationEstimatorTest, MixedTypeALevelsInOneWindowDoNotHideTypeB) {
+  // Each frame, each keypoint's Type A is 8 mm (70 %) or 40 mm (30 %) per axis: the wrist
+  // switching between fused and one-camera lifts. A gate on the window's spread alone trims the
+  // 40 mm frames' lengths while their whole Type A is subtracted, and Type B vanishes. Extra
+  // error: 15 mm on RElbow, RWrist, RHip. A body three times larger keeps the bones long
+  // against the errors, so that only the mixture is tested, not the second-order terms.
+  const std::vector<int> extra_on{3, 4, 9};
+  std::vector<double> extra(25, 0.0);
+  for (int k : extra_on) extra[static_cast<std::size_t>(k)] = 0.015;
+  std::mt19937 rng(4242);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  ConservationConfig config;
+  config.solve_every_frames = 1000;
+  ConservationEstimator estimator(body25(), config);
+  const auto& pairs = estimator.pairs();
+  const int frames = 15000;
+  // Per pair: the mean along-bone Type A variance, its mean square (the mixture's kurtosis sets
+  // the sampling error of a variance), and the mean length.
+  std::vector<double> a1(pairs.size(), 0.0), a2(pairs.size(), 0.0), length(pairs.size(), 0.0);
+  HumanObservation obs;
+  std::vector<double> var_a(25);
+  for (int i = 0; i < frames; ++i) {
+    const std::vector<Vec3> truth =
+        testing::walkingBody25(i / 30.0, Vec3(-0.4, 0.2, 0.0), 0.6, 3.0);
+    obs.reset(PoseModel::kBody25, 25);
+    for (std::size_t k = 0; k < 25; ++k) {
+      const double sigma = uni(rng) < 0.3 ? 0.040 : 0.008;
+      var_a[k] = sigma * sigma;
+      const Vec3 e = sigma * Vec3(g(rng), g(rng), g(rng)) + extra[k] * Vec3(g(rng), g(rng), g(rng));
+      obs.set(static_cast<int>(k), truth[k] + e, var_a[k] * Mat3::Identity(), 1.0,
+              KeypointSource::kFused, 2);
+    }
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const double v =
+          var_a[static_cast<std::size_t>(pairs[p].a)] + var_a[static_cast<std::size_t>(pairs[p].b)];
+      a1[p] += v / frames;
+      a2[p] += v * v / frames;
+      length[p] += (truth[static_cast<std::size_t>(pairs[p].a)] -
+                    truth[static_cast<std::size_t>(pairs[p].b)])
+                       .norm() /
+                   frames;
+    }
+    estimator.add(obs);
+  }
+  const ConservationReport run = estimator.wholeRun();
+  ASSERT_TRUE(run.reliable);
+  // solveCovariance takes var(s²) = 2 s2_eff²/(n - 1); for a Gaussian scale mixture
+  // var((L - L̄)²) = 3 E[v²] - E[v]², with v the frame's whole variance along the bone.
+  std::vector<double> s2_eff(pairs.size());
+  std::vector<bool> on_long_pair(25, false);
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const double x = std::pow(extra[static_cast<std::size_t>(pairs[p].a)], 2) +
+                     std::pow(extra[static_cast<std::size_t>(pairs[p].b)], 2);
+    const double ev = a1[p] + x, ev2 = a2[p] + 2.0 * x * a1[p] + x * x;
+    s2_eff[p] = std::sqrt((3.0 * ev2 - ev * ev) / 2.0);
+    if (length[p] >= 10.0 * std::sqrt(3.0 * ev))
+      on_long_pair[static_cast<std::size_t>(pairs[p].a)] =
+          on_long_pair[static_cast<std::size_t>(pairs[p].b)] = true;
+  }
+  std::vector<int> col;
+  const MatX cov_x = solveCovariance(pairs, s2_eff, run, &col);
+  int checked = 0;
+  for (std::size_t k = 0; k < 25; ++k) {
+    if (col[k] < 0 || !on_long_pair[k]) continue;
+    const double se = std::sqrt(cov_x(col[k], col[k]));
+    const double est2 = run.sigma_m[k] * run.sigma_m[k], truth2 = extra[k] * extra[k];
+    // The test can tell 15 mm from none: 4 standard errors below the injected variance.
+    EXPECT_LT(4.0 * se, 0.015 * 0.015) << "test design: " << body25().keypointNames()[k];
+    EXPECT_NEAR(est2, truth2, 4.0 * se)
+        << body25().keypointNames()[k] << " sigma " << run.sigma_m[k];
+    ++checked;
+  }
+  for (int k : extra_on) EXPECT_TRUE(on_long_pair[static_cast<std::size_t>(k)]) << k;
+  EXPECT_GE(checked, 14);
+}
+
 TEST(ConservationEstimatorTest, SlidingWindowTracksTheRecentFrames) {
   NoisyStream stream;
   stream.sigma.assign(25, 0.01);
