@@ -69,9 +69,7 @@ nlohmann::json keypointsJson(const geometry::Skeleton& skeleton,
       j["cov"] = matrixJson(h.cov[kk]);
       if (kk < typeB.sigma_known.size() && typeB.sigma_known[kk]) {
         j["sigma_b"] = typeB.sigma_m[kk];
-        if (typeB.reliable)
-          j["cov_combined"] =
-              matrixJson(perception::combinedCovariance(h.cov[kk], typeB.sigma_m[kk]));
+        j["cov_combined"] = matrixJson(perception::propagatedCovariance(h.cov[kk], typeB, k));
       }
       j["confidence"] = h.confidence[kk];
       j["source"] = perception::toString(h.source[kk]);

@@ -488,6 +488,12 @@ Mat3 combinedCovariance(const Mat3& cov_type_a, double sigma_type_b_m) {
   return cov_type_a + sigma_type_b_m * sigma_type_b_m * Mat3::Identity();
 }
 
+Mat3 propagatedCovariance(const Mat3& cov_type_a, const ConservationReport& report, int k) {
+  const auto kk = static_cast<std::size_t>(k);
+  if (k < 0 || kk >= report.sigma_known.size() || !report.sigma_known[kk]) return cov_type_a;
+  return combinedCovariance(cov_type_a, report.sigma_m[kk]);
+}
+
 Mat3 ConservationEstimator::typeBCovariance(int k) const {
   if (k < 0 || k >= skeleton_.numKeypoints()) {
     throw std::out_of_range("ConservationEstimator::typeBCovariance: keypoint " +

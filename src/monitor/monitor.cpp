@@ -273,12 +273,9 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   pmu_input.p = observation.p_world;
   pmu_input.valid = observation.valid;
   pmu_input.cov.resize(observation.cov.size());
-  for (std::size_t k = 0; k < observation.cov.size(); ++k) {
-    const bool typeB_known = k < typeB.sigma_m.size() && typeB.sigma_known[k];
-    pmu_input.cov[k] = typeB_known
-                           ? perception::combinedCovariance(observation.cov[k], typeB.sigma_m[k])
-                           : observation.cov[k];
-  }
+  for (std::size_t k = 0; k < observation.cov.size(); ++k)
+    pmu_input.cov[k] =
+        perception::propagatedCovariance(observation.cov[k], typeB, static_cast<int>(k));
   out.segments.clear();
   for (std::size_t s = 0; s < skeleton.segments().size(); ++s) {
     const geometry::Segment& seg = skeleton.segments()[s];

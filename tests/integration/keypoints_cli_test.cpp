@@ -186,8 +186,9 @@ TEST_F(KeypointsCliTest, WritesOneRecordPerFrameWithTheSchema) {
       EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat3>(c).eigenvalues().minCoeff(), 0.0);
       const std::string source = k["source"].get<std::string>();
       EXPECT_TRUE(source == "lifted" || source == "fused" || source == "triangulated") << source;
-      // Type B is not reliable before 90 frames (the default warm-up).
-      EXPECT_FALSE(k.contains("cov_combined"));
+      // Type B is not reliable before 90 frames (the default warm-up), but the covariance the
+      // monitor would propagate is written beside its estimate.
+      EXPECT_EQ(k.contains("cov_combined"), k.contains("sigma_b"));
     }
     EXPECT_EQ(r["keypoints_valid"].get<int>(), valid);
     EXPECT_FALSE(r["type_b"]["reliable"].get<bool>());
@@ -211,7 +212,7 @@ TEST_F(KeypointsCliTest, TwoDepthCamerasGiveCentimetreKeypointsWithConsistentCov
   expectConsistent(a, "2 depth cameras, Type A");
 }
 
-TEST_F(KeypointsCliTest, TypeBCovariancesAppearOnceTheEstimatorIsReliableAndOnlyAdd) {
+TEST_F(KeypointsCliTest, TypeBCovariancesAppearWithTheEstimateAndOnlyAdd) {
   const std::string out = *dir_ + "/typeb.jsonl";
   ASSERT_EQ(runWithDepthAndTheSimulatorsNoise(out), 0) << stderrText();
   const std::vector<nlohmann::json> records = readRecords(out);
@@ -222,7 +223,9 @@ TEST_F(KeypointsCliTest, TypeBCovariancesAppearOnceTheEstimatorIsReliableAndOnly
     reliable_frames += reliable;
     for (const nlohmann::json& k : r["keypoints"]) {
       if (!k["valid"].get<bool>()) continue;
-      EXPECT_EQ(k.contains("cov_combined"), reliable && k.contains("sigma_b"));
+      // The covariance the monitor propagates, as soon as the keypoint has a Type B estimate
+      // (reliable or not: the monitor's evidence check decides what that is worth).
+      EXPECT_EQ(k.contains("cov_combined"), k.contains("sigma_b"));
       if (!k.contains("cov_combined")) continue;
       ++combined;
       // Σ_combined − Σ_A = σ_B²·I (σ_B is the excess over Type A): never smaller than Type A.

@@ -88,6 +88,11 @@ double pairVarianceFromLengths(double mean_length, double var_length);
 /// the two add.
 Mat3 combinedCovariance(const Mat3& cov_type_a, double sigma_type_b_m);
 
+/// The covariance the monitor propagates for keypoint k: combinedCovariance with the report's
+/// σ_B where the keypoint is on a pair with data (sigma_known), else Type A alone. (Whether
+/// the estimate is reliable yet is the monitor's evidence check, not this.)
+Mat3 propagatedCovariance(const Mat3& cov_type_a, const ConservationReport& report, int k);
+
 /// Sliding-window and whole-run conservation estimates. add() once per frame: the length
 /// statistics reuse their buffers; the small σ solve (pairs × keypoints) runs every frame, so
 /// window() is current after each add().
