@@ -41,18 +41,20 @@ int findKeypoint(const geometry::Skeleton& s, const char* name) {
 }  // namespace
 
 struct ConservationEstimator::PairState {
-  // Sliding window (ring buffer) of inlier lengths, with running sums about `shift`, and of the
-  // length variance each one's Type A covariance predicts (type_a).
-  std::vector<double> ring, ring_type_a;
+  // One length and the variance its ends' Type A covariances predict for it.
+  struct Sample {
+    double length = 0.0, type_a = 0.0;
+  };
+  // Sliding window (ring buffer) of inlier samples, with running sums about `shift`.
+  std::vector<Sample> ring;
   std::size_t head = 0, size = 0;
   double shift = 0.0, sum = 0.0, sum2 = 0.0, sum_type_a = 0.0;
   // Robust gate (median, 1.4826·MAD) of the window, refreshed every few samples.
   double centre = 0.0, scale = 0.0;
   int since_refresh = 0;
   bool gated = false;
-  // The last jump_frames lengths (and their Type A variances), outliers included: the change
-  // detector.
-  std::vector<double> recent, recent_type_a;
+  // The last jump_frames samples, outliers included: the change detector.
+  std::vector<Sample> recent;
   std::size_t recent_head = 0;
   int outliers = 0;
   int last_jump_frame = std::numeric_limits<int>::min() / 2;
@@ -66,15 +68,14 @@ struct ConservationEstimator::PairState {
   void push(double L, double type_a) {
     if (size == 0) shift = L;
     if (size == ring.size()) {
-      const double old = ring[head] - shift;
+      const double old = ring[head].length - shift;
       sum -= old;
       sum2 -= old * old;
-      sum_type_a -= ring_type_a[head];
+      sum_type_a -= ring[head].type_a;
     } else {
       ++size;
     }
-    ring[head] = L;
-    ring_type_a[head] = type_a;
+    ring[head] = {L, type_a};
     head = (head + 1) % ring.size();
     sum += L - shift;
     sum2 += (L - shift) * (L - shift);
@@ -87,11 +88,9 @@ struct ConservationEstimator::PairState {
   }
   void remember(double L, double type_a, std::size_t capacity) {
     if (recent.size() < capacity) {
-      recent.push_back(L);
-      recent_type_a.push_back(type_a);
+      recent.push_back({L, type_a});
     } else {
-      recent[recent_head] = L;
-      recent_type_a[recent_head] = type_a;
+      recent[recent_head] = {L, type_a};
       recent_head = (recent_head + 1) % recent.size();
     }
   }
@@ -106,13 +105,15 @@ struct ConservationEstimator::PairState {
   }
   // Exact sums and the robust gate from the window's contents.
   void refresh(std::vector<double>& scratch) {
-    scratch.assign(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(size));
+    scratch.clear();
     sum = sum2 = sum_type_a = 0.0;
-    for (double v : scratch) {
+    for (std::size_t i = 0; i < size; ++i) {
+      const double v = ring[i].length;
+      scratch.push_back(v);
       sum += v - shift;
       sum2 += (v - shift) * (v - shift);
+      sum_type_a += ring[i].type_a;
     }
-    for (std::size_t i = 0; i < size; ++i) sum_type_a += ring_type_a[i];
     centre = median(scratch);
     for (double& v : scratch) v = std::abs(v - centre);
     scale = std::max(kMinScale_m, kMadToSigma * median(scratch));
@@ -267,10 +268,8 @@ ConservationEstimator::ConservationEstimator(const geometry::Skeleton& skeleton,
 
   state_.resize(pairs_.size());
   for (PairState& s : state_) {
-    s.ring.assign(static_cast<std::size_t>(config_.window_frames), 0.0);
-    s.ring_type_a.assign(s.ring.size(), 0.0);
+    s.ring.assign(static_cast<std::size_t>(config_.window_frames), PairState::Sample{});
     s.recent.reserve(static_cast<std::size_t>(config_.jump_frames));
-    s.recent_type_a.reserve(static_cast<std::size_t>(config_.jump_frames));
   }
   scratch_.reserve(static_cast<std::size_t>(config_.window_frames));
   mean_.resize(pairs_.size());
@@ -337,7 +336,8 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     if (++s.since_refresh >= config_.gate_refresh_frames) s.refresh(scratch_);
     // Change detector: the recent median against the window's.
     if (static_cast<int>(s.recent.size()) < config_.jump_frames) continue;
-    scratch_.assign(s.recent.begin(), s.recent.end());
+    scratch_.clear();
+    for (const PairState::Sample& r : s.recent) scratch_.push_back(r.length);
     const double recent = median(scratch_);
     const double se = 1.2533141373155 * s.scale / std::sqrt(static_cast<double>(s.recent.size()));
     if (std::abs(recent - s.centre) <= std::max(config_.jump_min_m, config_.jump_k * se)) continue;
@@ -345,12 +345,10 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     s.jump_ever = true;
     s.last_jump_frame = frames_;
     s.restart();
-    for (std::size_t j = 0; j < s.recent.size(); ++j) {
-      const double v = s.recent[j];
-      if (std::abs(v - recent) < std::abs(v - s.centre)) s.push(v, s.recent_type_a[j]);
+    for (const PairState::Sample& r : s.recent) {
+      if (std::abs(r.length - recent) < std::abs(r.length - s.centre)) s.push(r.length, r.type_a);
     }
     s.recent.clear();
-    s.recent_type_a.clear();
     s.recent_head = 0;
   }
 

@@ -50,15 +50,15 @@ void bootstrapIntervals(const std::vector<double>& inside, const std::vector<dou
   std::mt19937_64 rng(20261214);
   std::vector<double> cov(kBootstrapResamples), q95, draw;
   q95.reserve(kBootstrapResamples);
-  // One resample of a series: blocks of `b` consecutive values from uniform starts, to length.
+  // One resample of a series (at least five blocks long, checked above): blocks of `block`
+  // consecutive values from uniform starts, to its length.
   auto resample = [&](const std::vector<double>& x, std::vector<double>& out) {
     const int len = static_cast<int>(x.size());
-    const int b = std::min(block, len);
-    std::uniform_int_distribution<int> start(0, len - b);
+    std::uniform_int_distribution<int> start(0, len - block);
     out.clear();
     while (static_cast<int>(out.size()) < len) {
       const int i0 = start(rng);
-      for (int i = i0; i < i0 + b && static_cast<int>(out.size()) < len; ++i)
+      for (int i = i0; i < i0 + block && static_cast<int>(out.size()) < len; ++i)
         out.push_back(x[static_cast<std::size_t>(i)]);
     }
   };
