@@ -82,8 +82,8 @@ struct BackgroundModel::Impl {
   std::unordered_map<std::uint64_t, Seen> seen;  // learning only
   std::vector<VoxelIndex> voxels;                // background, finest level
 
-  // Lookup of the dilated background: a bit per cell over its bounding box, or a hash set
-  // when that box is too large.
+  // Lookup of the dilated background: a bit per cell over its bounding box (lo, dims), or a
+  // hash set when that box is too large.
   bool dense = true;
   VoxelIndex lo{0, 0, 0}, dims{0, 0, 0};
   std::vector<std::uint64_t> bits;
@@ -121,17 +121,11 @@ struct BackgroundModel::Impl {
       dims = {0, 0, 0};
       return;
     }
-    VoxelIndex hi = voxels.front();
-    lo = voxels.front();
-    for (const VoxelIndex& v : voxels)
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], v[a]);
-        hi[a] = std::max(hi[a], v[a]);
-      }
+    VoxelIndex hi;
+    dilatedBox(lo, hi);
     std::size_t cells = 1;
     for (int a = 0; a < 3; ++a) {
-      lo[a] -= d;
-      dims[a] = hi[a] + d - lo[a] + 1;
+      dims[a] = hi[a] - lo[a] + 1;
       cells *= static_cast<std::size_t>(dims[a]);
     }
     dense = cells <= kMaxDenseCells;
@@ -192,6 +186,17 @@ struct BackgroundModel::Impl {
       return (bits[c >> 6] >> (c & 63)) & 1u;
     }
     return sparse.count(pack(v)) != 0;
+  }
+
+  // The dilated background's bounding box in voxels: [first, last] per axis (voxels non-empty).
+  void dilatedBox(VoxelIndex& first, VoxelIndex& last) const {
+    first = last = voxels.front();
+    for (const VoxelIndex& v : voxels)
+      for (int a = 0; a < 3; ++a) {
+        first[a] = std::min(first[a], v[a]);
+        last[a] = std::max(last[a], v[a]);
+      }
+    for (int a = 0; a < 3; ++a) first[a] -= config.dilation, last[a] += config.dilation;
   }
 
   // Background voxels from the tree's occupied leaves (pruned leaves cover 2^k voxels a side).
@@ -354,19 +359,9 @@ std::size_t BackgroundModel::removeBackground(const PointCloud& in, PointCloud& 
                                               const geometry::HumanCapsules* body) const {
   if (!impl_->ready) throw std::logic_error("BackgroundModel::removeBackground: not ready");
   // The body's bounding box rejects most background points before the capsule test.
-  Aabb body_box;
-  const bool have_body = body != nullptr && !body->capsules.empty();
-  if (have_body) {
-    body_box.min = Vec3::Constant(std::numeric_limits<double>::infinity());
-    body_box.max = -body_box.min;
-    for (const geometry::Capsule& c : body->capsules) {
-      const Vec3 r = Vec3::Constant(c.radius);
-      body_box.min = body_box.min.cwiseMin(c.a.cwiseMin(c.b) - r);
-      body_box.max = body_box.max.cwiseMax(c.a.cwiseMax(c.b) + r);
-    }
-  }
+  const std::optional<Aabb> body_box = body != nullptr ? boundingBox(*body) : std::nullopt;
   const auto insideBody = [&](const Vec3f& pf) {
-    if (!have_body || !body_box.contains(pf)) return false;
+    if (!body_box || !body_box->contains(pf)) return false;
     const Vec3 p = pf.cast<double>();
     for (const geometry::Capsule& c : body->capsules)
       if ((geometry::closestPointOnSegment(p, c.a, c.b) - p).squaredNorm() <= c.radius * c.radius)
@@ -389,6 +384,76 @@ std::size_t BackgroundModel::removeBackground(const PointCloud& in, PointCloud& 
   }
   foreground.resize(n);
   return removed;
+}
+
+void BackgroundModel::backgroundCells(double leaf, CellMask& mask) const {
+  if (!impl_->ready) throw std::logic_error("BackgroundModel::backgroundCells: not ready");
+  if (!(leaf > 0.0) || !std::isfinite(leaf))
+    throw std::invalid_argument("BackgroundModel::backgroundCells: leaf must be > 0 m");
+  const Impl& m = *impl_;
+  mask.leaf = leaf;
+  mask.keepNone();
+  mask.dims = {0, 0, 0};
+  mask.bits.clear();
+  if (m.voxels.empty()) return;
+  // Cell k holds the points with floor(p * inverse) = k, i.e. p in [k, k + 1) / inverse up to
+  // float rounding (~1e-7 relative); the cell widened by kMargin on each side holds them all,
+  // and their centroid. It is background when every background voxel it overlaps is in the
+  // dilated set: sample it at spacing < resolution along each axis, both ends included.
+  constexpr double kMargin = 1e-4;  // m
+  const float inverse = 1.0f / static_cast<float>(leaf);
+  const double edge = 1.0 / static_cast<double>(inverse);
+  const double res = m.config.resolution;
+  VoxelIndex first, last;
+  m.dilatedBox(first, last);
+  std::size_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    mask.lo[a] = static_cast<int>(std::floor(first[a] * res / edge)) - 1;
+    mask.dims[a] = static_cast<int>(std::floor((last[a] + 1) * res / edge)) + 2 - mask.lo[a];
+    cells *= static_cast<std::size_t>(mask.dims[a]);
+  }
+  if (cells > (std::size_t{1} << 29)) {  // 64 MiB of bits
+    mask.dims = {0, 0, 0};
+    return;
+  }
+  mask.bits.assign((cells + 63) / 64, 0);
+  const double span = edge + 2.0 * kMargin;
+  const int samples = static_cast<int>(std::floor(span / res)) + 2;
+  const double step = span / (samples - 1);  // < res
+  std::array<int, 3> cell;
+  for (cell[2] = mask.lo[2]; cell[2] < mask.lo[2] + mask.dims[2]; ++cell[2])
+    for (cell[1] = mask.lo[1]; cell[1] < mask.lo[1] + mask.dims[1]; ++cell[1])
+      for (cell[0] = mask.lo[0]; cell[0] < mask.lo[0] + mask.dims[0]; ++cell[0]) {
+        const auto at = [&](int a, int i) {
+          return static_cast<float>(cell[a] * edge - kMargin + i * step);
+        };
+        // Most cells are empty space: the centre decides them.
+        if (!m.inVoxel(Vec3f(static_cast<float>((cell[0] + 0.5) * edge),
+                             static_cast<float>((cell[1] + 0.5) * edge),
+                             static_cast<float>((cell[2] + 0.5) * edge))))
+          continue;
+        bool covered = true;
+        for (int i = 0; i < samples && covered; ++i)
+          for (int j = 0; j < samples && covered; ++j)
+            for (int k = 0; k < samples && covered; ++k)
+              covered = m.inVoxel(Vec3f(at(0, i), at(1, j), at(2, k)));
+        if (!covered) continue;
+        const std::size_t c = mask.index(cell);
+        mask.bits[c >> 6] |= std::uint64_t{1} << (c & 63);
+      }
+}
+
+std::optional<Aabb> boundingBox(const geometry::HumanCapsules& body) {
+  if (body.capsules.empty()) return std::nullopt;
+  Aabb box;
+  box.min = Vec3::Constant(std::numeric_limits<double>::infinity());
+  box.max = -box.min;
+  for (const geometry::Capsule& c : body.capsules) {
+    const Vec3 r = Vec3::Constant(c.radius);
+    box.min = box.min.cwiseMin(c.a.cwiseMin(c.b) - r);
+    box.max = box.max.cwiseMax(c.a.cwiseMax(c.b) + r);
+  }
+  return box;
 }
 
 }  // namespace sepmon::perception

@@ -31,6 +31,7 @@ void FusedCloud::clear() {
   status.clear();
   valid_depth_pixels = 0;
   cropped_points = 0;
+  masked_points = 0;
 }
 
 CloudFuser::CloudFuser(const std::vector<Camera>& cameras, FilterConfig config)
@@ -79,6 +80,7 @@ void CloudFuser::fuse(const std::vector<cv::Mat>& depth, FusedCloud& out) {
   }
   if (filter_.config().voxel_size > 0.0) {
     filter_.downsample(per_camera_, out.cloud);
+    out.masked_points = filter_.maskedPoints();
     return;
   }
   out.cloud.resize(out.cropped_points);

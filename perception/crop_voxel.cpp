@@ -57,6 +57,21 @@ void removeInvalid(const PointCloud& in, PointCloud& out) {
   out.resize(n);
 }
 
+void CellMask::keepBox(const Aabb& box) {
+  const float inverse = 1.0f / static_cast<float>(leaf);
+  for (int a = 0; a < 3; ++a) {
+    // One cell of margin covers float rounding at the box's faces.
+    keep_lo[a] = static_cast<int>(std::floor(static_cast<float>(box.min[a]) * inverse)) - 1;
+    keep_hi[a] = static_cast<int>(std::floor(static_cast<float>(box.max[a]) * inverse)) + 1;
+  }
+}
+
+std::size_t CellMask::count() const {
+  std::size_t n = 0;
+  for (std::uint64_t w : bits) n += static_cast<std::size_t>(__builtin_popcountll(w));
+  return n;
+}
+
 VoxelGrid::VoxelGrid(double leaf_size) : leaf_size_(leaf_size) {
   if (!(leaf_size > 0.0) || !std::isfinite(leaf_size))
     throw std::invalid_argument("VoxelGrid: leaf_size must be a positive number, got " +
@@ -68,7 +83,22 @@ VoxelGrid::VoxelGrid(double leaf_size) : leaf_size_(leaf_size) {
   brick_mask_ = kInitialBricks - 1;
 }
 
+void VoxelGrid::setMask(const CellMask* mask) {
+  if (mask != nullptr && mask->leaf != leaf_size_)
+    throw std::invalid_argument("VoxelGrid::setMask: mask leaf " + std::to_string(mask->leaf) +
+                                " m, grid leaf " + std::to_string(leaf_size_) + " m");
+  mask_ = mask;
+}
+
+std::size_t VoxelGrid::maskedPoints() const {
+  std::size_t n = masked_;
+  for (const auto& part : parts_) n += part->masked_;
+  return n;
+}
+
 void VoxelGrid::reset() {
+  masked_ = 0;
+  for (const auto& part : parts_) part->masked_ = 0;
   std::fill(std::begin(cache_keys_), std::end(cache_keys_), kEmpty);
   for (std::uint32_t slot : brick_slots_) brick_keys_[slot] = kEmpty;
   brick_slots_.clear();
@@ -139,6 +169,7 @@ void VoxelGrid::filter(const std::vector<PointCloud>& clouds, PointCloud& out) {
       accumulate(clouds[0]);
       return;
     }
+    parts_[i - 1]->mask_ = mask_;
     parts_[i - 1]->reset();
     parts_[i - 1]->accumulate(clouds[i]);
   });
@@ -226,6 +257,12 @@ void VoxelGrid::accumulate(const PointCloud& in) {
         throw std::invalid_argument("VoxelGrid: point beyond 2^20 voxels of the origin (leaf " +
                                     std::to_string(leaf_size_) + " m)");
     }
+    if (mask_ != nullptr && mask_->drops({static_cast<int>(index[0] - kAxisOffset),
+                                          static_cast<int>(index[1] - kAxisOffset),
+                                          static_cast<int>(index[2] - kAxisOffset)})) {
+      ++masked_;
+      continue;
+    }
     const std::uint64_t key = (static_cast<std::uint64_t>(index[0]) << (2 * kAxisBits)) |
                               (static_cast<std::uint64_t>(index[1]) << kAxisBits) |
                               static_cast<std::uint64_t>(index[2]);
@@ -291,6 +328,10 @@ void CloudFilter::downsample(const PointCloud& in, PointCloud& out) {
 void CloudFilter::downsample(const std::vector<PointCloud>& clouds, PointCloud& out) {
   if (!voxel_) throw std::logic_error("CloudFilter::downsample: voxel_size is 0");
   voxel_->filter(clouds, out);
+}
+
+void CloudFilter::setMask(const CellMask* mask) {
+  if (voxel_) voxel_->setMask(mask);
 }
 
 void CloudFilter::apply(const PointCloud& in, PointCloud& out) {

@@ -105,6 +105,7 @@ std::string toJsonLine(const FrameRecord& r) {
   j["person_reason"] = r.person_reason;
   j["robot_speed"] = number(r.robot_speed);
   j["mc_trials"] = r.mc_trials;
+  j["link_trials"] = r.link_trials;
   j["latency_ms"] = number(r.latency_ms);
   j["faults"] = r.faults;
   // Fault texts can quote bytes of a corrupt input file: invalid UTF-8 becomes U+FFFD instead
@@ -175,6 +176,7 @@ FrameRecord frameRecordFromJson(const std::string& line, const std::string& file
   r.person_reason = rd.str(j, "person_reason");
   r.robot_speed = rd.num(j, "robot_speed");
   r.mc_trials = static_cast<long>(rd.num(j, "mc_trials"));
+  r.link_trials = static_cast<long>(rd.num(j, "link_trials", 0.0));  // absent before 2026-12
   r.latency_ms = rd.num(j, "latency_ms");
   for (const json& f : rd.at(j, "faults")) r.faults.push_back(f.get<std::string>());
   return r;

@@ -53,6 +53,7 @@ struct Monitor::Impl {
   }
 
   void process(const FrameInput& in, FrameRecord& out);
+  void useBackgroundCells(const geometry::HumanCapsules* body);
 
   const io::Rig rig;
   const geometry::RobotModel& model;
@@ -69,6 +70,9 @@ struct Monitor::Impl {
   perception::CloudFilter prepared_filter;  // for FrameInput::cloud
   perception::RobotSelfFilter self_filter;
   perception::BackgroundModel background;
+  // The voxel cells the background removes whatever they hold, skipped by the voxel grids
+  // (built once the model is ready; leaf 0 until then).
+  perception::CellMask background_cells;
   perception::HumanClusterer clusterer;
   perception::CloudDistance cloud_distance;
   HumanObserver observer;
@@ -90,6 +94,23 @@ struct Monitor::Impl {
   geometry::HumanRobotDistance exact_result;
   StageTimes times;
 };
+
+// Skipping those cells gives the same foreground with less work (docs/perception.md): the
+// voxel grid never sees most of the static scene.
+void Monitor::Impl::useBackgroundCells(const geometry::HumanCapsules* body) {
+  if (!background.ready() || !(config.filter.voxel_size > 0.0)) return;
+  if (background_cells.leaf == 0.0) {
+    background.backgroundCells(config.filter.voxel_size, background_cells);
+    fuser.setMask(&background_cells);
+    prepared_filter.setMask(&background_cells);
+  }
+  const std::optional<perception::Aabb> box =
+      body != nullptr ? perception::boundingBox(*body) : std::nullopt;
+  if (box)
+    background_cells.keepBox(*box);
+  else
+    background_cells.keepNone();
+}
 
 void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   const Clock::time_point t0 = Clock::now();
@@ -175,9 +196,43 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
         faults.push_back(rig.cameras[c].name + ": missing from the frame's cloud");
   }
 
+  // Keypoints of the person of interest (Type A), before the cloud: their capsules keep the
+  // person's cells out of the voxel grid's background mask.
+  const Clock::time_point t_keypoints = Clock::now();
+  const bool fit_keypoints = usesSkeletonFitter(config.keypoint_source, in);
+  auto personObserved = [&] {
+    out.person = observation.person_index;
+    out.person_reason = observation.selection_reason;
+    out.keypoints_total = observation.numKeypoints();
+    out.keypoints_valid = observation.numValid();
+    if (out.keypoints_valid < config.evidence.min_valid_keypoints) {
+      ev.person_found = false;
+      faults.push_back("no person observed (" + std::to_string(out.keypoints_valid) +
+                       " valid keypoints; " + observation.selection_reason + ")");
+    }
+  };
+  if (fit_keypoints) {  // fitted after background removal and clustering, below
+    observation.reset(skeleton.model(), skeleton.numKeypoints());
+    observation.selection_reason = "fitted: no foreground yet (background model learning)";
+  } else {
+    try {
+      observer.observe(in, observation, faults, &conservation);
+    } catch (const std::exception& e) {
+      faults.push_back(std::string("keypoints: ") + e.what());
+      ev.input_ok = false;
+      observation.reset(skeleton.model(), skeleton.numKeypoints());
+    }
+    personObserved();
+  }
+  times.keypoints = msSince(t_keypoints);
+
+  geometry::HumanCapsules capsules =
+      geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid);
+
   // Perception: fused cloud without the robot.
   const Clock::time_point t_perception = Clock::now();
   bool have_cloud = false;
+  useBackgroundCells(fit_keypoints ? nullptr : &capsules);
   if (config.evidence.use_cloud && robot_ok) {
     try {
       if (in.cloud) {  // cropped and voxelised as fused clouds are (idempotent on those)
@@ -196,40 +251,10 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
     }
   }
   times.perception = msSince(t_perception);
-
-  // Keypoints of the person of interest (Type A).
-  const Clock::time_point t_keypoints = Clock::now();
-  const bool fit_keypoints = usesSkeletonFitter(config.keypoint_source, in);
-  auto personObserved = [&] {
-    out.person = observation.person_index;
-    out.person_reason = observation.selection_reason;
-    out.keypoints_total = observation.numKeypoints();
-    out.keypoints_valid = observation.numValid();
-    if (out.keypoints_valid < config.evidence.min_valid_keypoints) {
-      ev.person_found = false;
-      faults.push_back("no person observed (" + std::to_string(out.keypoints_valid) +
-                       " valid keypoints; " + observation.selection_reason + ")");
-    }
-  };
-  if (fit_keypoints) {  // fitted after background removal and clustering, below
-    observation.reset(skeleton.model(), skeleton.numKeypoints());
-    observation.selection_reason = "fitted: no foreground yet (background model learning)";
-    if (!have_cloud) fitted.reset(), observation.selection_reason = "fitted: no cloud";
-  } else {
-    try {
-      observer.observe(in, observation, faults, &conservation);
-    } catch (const std::exception& e) {
-      faults.push_back(std::string("keypoints: ") + e.what());
-      ev.input_ok = false;
-      observation.reset(skeleton.model(), skeleton.numKeypoints());
-    }
-    personObserved();
-  }
-  times.keypoints = msSince(t_keypoints);
+  if (fit_keypoints && !have_cloud)
+    fitted.reset(), observation.selection_reason = "fitted: no cloud";
 
   // Background: learned from the first frames without the person's neighbourhood.
-  geometry::HumanCapsules capsules =
-      geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid);
   double fit_ms = 0.0;
   if (have_cloud) {
     const Clock::time_point t_background = Clock::now();
@@ -313,6 +338,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
       out.p_violation = g.p_violation;
       out.p_method = g.p_from_tail ? "gaussian_tail" : "mc";
       out.mc_trials = pmu_result.trials;
+      out.link_trials = pmu_result.link_trials;
       out.guf = {pmu_result.guf.u, pmu_result.guf.lo, pmu_result.guf.hi, pmu_result.guf.validated};
       const auto& links = pmu.links();
       if (pmu_result.closest_link >= 0)

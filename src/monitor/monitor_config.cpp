@@ -38,6 +38,7 @@ void readPmu(const YamlMap& m, PmuOptions& p) {
   }
   p.prune_sigma = m.number("prune_sigma", p.prune_sigma, 3.0, 40.0);
   p.per_link = m.boolean("per_link", p.per_link);
+  p.link_trials = m.integer("link_trials", p.link_trials, 0, 100000000);
   p.guf = m.boolean("guf", p.guf);
   p.guf_ndig = static_cast<int>(m.integer("ndig", p.guf_ndig, 1, 6));
   m.finish();
@@ -113,6 +114,9 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
 MonitorConfig defaultMonitorConfig() {
   MonitorConfig c;
   c.filter.voxel_size = 0.02;
+  // Per-link summaries from the first 10^4 of the M trials (MC standard error of a per-link
+  // mean u/100); the global minimum, its interval and P(d <= lambda) use all M.
+  c.pmu.link_trials = 10000;
   // The fitter on fused depth clouds: the points' spread is the stereo noise at 2–4 m
   // (sigma_z ≈ 2–5 cm for a D435-like camera), not the 1 cm of close-range points.
   c.fitter.point_sigma_m = 0.03;

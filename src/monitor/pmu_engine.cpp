@@ -57,9 +57,8 @@ void PmuOptions::validate() const {
   };
   if (!enough(trials))
     throw std::invalid_argument("PMU option 'trials' is too small for the coverage probability");
-  if (link_trials < 0 || link_trials > trials)
-    throw std::invalid_argument("PMU option 'link_trials' must be in [0, trials]");
-  if (link_trials > 0 && !enough(link_trials))
+  if (link_trials < 0) throw std::invalid_argument("PMU option 'link_trials' must be >= 0");
+  if (link_trials > 0 && !enough(std::min(link_trials, trials)))
     throw std::invalid_argument(
         "PMU option 'link_trials' is too small for the coverage probability");
 }
@@ -195,9 +194,10 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   prune.k = im.options.prune_sigma;
   im.builder.build(input, prune, im.frame);
   const pmu::PmuFrame& f = im.frame;
-  im.link_trials = im.options.per_link
-                       ? (im.options.link_trials > 0 ? im.options.link_trials : im.options.trials)
-                       : 0;
+  im.link_trials = im.options.per_link ? (im.options.link_trials > 0
+                                              ? std::min(im.options.link_trials, im.options.trials)
+                                              : im.options.trials)
+                                       : 0;
 
   out.lambda = lambda;
   out.trials = im.options.trials;

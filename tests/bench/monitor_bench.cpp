@@ -6,10 +6,10 @@
 // times (Monitor::stageTimes, wall) are reported as counters.
 //
 //   monitor_bench                          the benchmark (1 and 2 threads per scenario)
-//   monitor_bench --rss_frames=N [--rss_scenario=I]
-//       replays scenario I (default 0) for N frames on all threads and prints the resident set
-//       size (/proc/self/statm) after the first minute of recording time (60 s · fps frames),
-//       every further 20 s of recording time, and at the end.
+//   monitor_bench --rss_frames=N [--rss_scenario=I] [--rss_threads=T]
+//       replays scenario I (default 0) for N frames on T threads (default: all) and prints the
+//       resident set size (/proc/self/statm) after the first minute of recording time
+//       (60 s · fps frames), every further 20 s of recording time, and at the end.
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
@@ -150,7 +150,10 @@ void BM_MonitorFrame(benchmark::State& state) {
     replayFrame(*r, k++, frame);
     arena.execute([&] { mon.process(frame, record); });
   };
-  for (long i = 0; i < 3; ++i) process();  // warm-up: workspaces, tracking
+  // Warm-up: the background model's learning frames (a one-off at start-up, not the steady
+  // state this measures), then workspaces and tracking.
+  while (!mon.backgroundReady() && k < 10 * kFrames) process();
+  for (long i = 0; i < 3; ++i) process();
   long pmu_frames = 0;
   for (auto _ : state) {
     process();
@@ -248,8 +251,9 @@ long residentKiB() {
   return got == 2 ? pages_resident * (::sysconf(_SC_PAGESIZE) / 1024) : -1;
 }
 
-int rssRun(long frames, int scenario) {
+int rssRun(long frames, int scenario, int threads) {
   const Replay& r = replay(scenario);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   monitor::Monitor mon(r.recording->rig(), *r.model, config());
   monitor::FrameInput frame;
   monitor::FrameRecord record;
@@ -257,11 +261,12 @@ int rssRun(long frames, int scenario) {
   const long report_every = minute / 3;  // every 20 s of recording after the first minute
   long rss_minute = -1;
   const auto start = std::chrono::steady_clock::now();
-  std::printf("scenario %s, %ld frames (%.1f min of recording at %.0f fps), M = %ld\n",
-              kScenarios[scenario], frames, static_cast<double>(frames) / minute, r.fps, kTrials);
+  std::printf("scenario %s, %ld frames (%.1f min of recording at %.0f fps), M = %ld, %d threads\n",
+              kScenarios[scenario], frames, static_cast<double>(frames) / minute, r.fps, kTrials,
+              arena.max_concurrency());
   for (long k = 0; k < frames; ++k) {
     replayFrame(r, k, frame);
-    mon.process(frame, record);
+    arena.execute([&] { mon.process(frame, record); });
     const long done = k + 1;
     if (done == minute || (done > minute && done % report_every == 0) || done == frames) {
       const long rss = residentKiB();
@@ -284,10 +289,13 @@ int rssRun(long frames, int scenario) {
 int main(int argc, char** argv) {
   long rss_frames = 0;
   int rss_scenario = 0;
+  int rss_threads = 0;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strncmp(argv[i], "--rss_frames=", 13) == 0) {
       rss_frames = std::atol(argv[i] + 13);
+    } else if (std::strncmp(argv[i], "--rss_threads=", 14) == 0) {
+      rss_threads = std::atoi(argv[i] + 14);
     } else if (std::strncmp(argv[i], "--rss_scenario=", 15) == 0) {
       rss_scenario = std::atoi(argv[i] + 15);
     } else {
@@ -299,7 +307,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "--rss_scenario must be 0 … %zu\n", std::size(kScenarios) - 1);
       return 2;
     }
-    return rssRun(rss_frames, rss_scenario);
+    return rssRun(rss_frames, rss_scenario, rss_threads);
   }
   int rest_argc = static_cast<int>(rest.size());
   benchmark::Initialize(&rest_argc, rest.data());

@@ -103,9 +103,16 @@ void BM_DepthToCloudCrop(benchmark::State& st) {
 // Leaf sizes in mm as the benchmark argument.
 double leafOf(const benchmark::State& st) { return 1e-3 * static_cast<double>(st.range(0)); }
 
-void BM_FusedFilteredCloud(benchmark::State& st) {  // the 6 ms budget stage
+// The 6 ms budget stage. Arguments: leaf (mm), mask (1: the cells the background removes
+// anyway are skipped, as the monitor does once its background is ready).
+void BM_FusedFilteredCloud(benchmark::State& st) {
   Inputs& in = inputs();
   CloudFuser fuser(in.cameras, FilterConfig{kCell, leafOf(st)});
+  CellMask mask;
+  if (st.range(1) != 0) {
+    in.background->backgroundCells(leafOf(st), mask);
+    fuser.setMask(&mask);
+  }
   FusedCloud out;
   for (auto _ : st) {
     fuser.fuse(in.depth, out);
@@ -204,9 +211,16 @@ void cloudDistance(benchmark::State& st, bool occlusion) {
 void BM_CloudDistance(benchmark::State& st) { cloudDistance(st, false); }
 void BM_CloudDistanceOcclusion(benchmark::State& st) { cloudDistance(st, true); }
 
+// Argument 1: the voxel grid skips the cells the background removes anyway (the monitor's
+// way, BackgroundModel::backgroundCells; the same foreground); 0: it grids every point.
 void BM_PerceptionFrame(benchmark::State& st) {
   Inputs& in = inputs();
   CloudFuser fuser(in.cameras, FilterConfig{kCell, kVoxel});
+  CellMask mask;
+  if (st.range(0) != 0) {
+    in.background->backgroundCells(kVoxel, mask);
+    fuser.setMask(&mask);
+  }
   RobotSelfFilter filter(in.sim->robot());
   HumanClusterer clusterer;
   CloudDistance distance(in.sim->robot());
@@ -224,6 +238,7 @@ void BM_PerceptionFrame(benchmark::State& st) {
     benchmark::DoNotOptimize(result.d_cloud);
   }
   report(st, fused.valid_depth_pixels, clusters.human.size());
+  st.counters["masked_points"] = static_cast<double>(fused.masked_points);
 }
 
 #define SEPMON_PERCEPTION_BENCH(fn)   \
@@ -234,7 +249,9 @@ void BM_PerceptionFrame(benchmark::State& st) {
       ->Repetitions(5)                \
       ->ReportAggregatesOnly(true)
 SEPMON_PERCEPTION_BENCH(BM_DepthToCloudCrop);
-SEPMON_PERCEPTION_BENCH(BM_FusedFilteredCloud)->Arg(20)->Arg(30)->Arg(50);
+SEPMON_PERCEPTION_BENCH(BM_FusedFilteredCloud)
+    ->ArgNames({"leaf", "mask"})
+    ->ArgsProduct({{20, 30, 50}, {0, 1}});
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridSepmon)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridPcl)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_SelfFilterCapsules);
@@ -244,7 +261,7 @@ SEPMON_PERCEPTION_BENCH(BM_Clustering)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_ClusteringPcl)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistance);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistanceOcclusion);
-SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame);
+SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame)->ArgName("mask")->Arg(0)->Arg(1);
 
 }  // namespace
 }  // namespace sepmon::perception

@@ -53,6 +53,7 @@ struct FrameRecord {
   std::string person_reason;
   double robot_speed = 0.0;  // m/s used for λ
   long mc_trials = 0;
+  long link_trials = 0;  // trials behind `links` (the first of the M)
   double latency_ms = 0.0;
   std::vector<std::string> faults;
 };

@@ -52,8 +52,8 @@ struct PmuOptions {
   bool prune = true;         // kFast: skip pairs that cannot be a minimum (exact, see docs)
   double prune_sigma = 7.0;  // k of the pruning box: ‖z‖ ≤ k per input group
   bool per_link = true;      // also d_ℓ per link (else only the global minimum)
-  /// Trials for the per-link summaries: the first link_trials of the M (0: all M). The global
-  /// minimum always uses all M; the other trials prune for the global minimum only, which
+  /// Trials for the per-link summaries: the first min(link_trials, M) of the M (0: all M). The
+  /// global minimum always uses all M; the other trials prune for the global minimum only, which
   /// draws far fewer inputs (docs/pmu.md §Performance).
   long link_trials = 0;
   bool guf = true;            // law of propagation beside the MCM

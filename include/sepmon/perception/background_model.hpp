@@ -5,10 +5,12 @@
 // plus `ray_sigmas` times the camera's sigma_z along the point's viewing ray.
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sepmon/perception/camera.hpp"
+#include "sepmon/perception/crop_voxel.hpp"
 #include "sepmon/perception/point_cloud.hpp"
 
 namespace sepmon::geometry {
@@ -27,6 +29,9 @@ struct BackgroundConfig {
   /// 0 = off. Points without a camera (kNoCamera) only get `dilation`.
   double ray_sigmas = 2.0;
 };
+
+/// The axis-aligned box around the capsules (radii included); nullopt without capsules.
+std::optional<Aabb> boundingBox(const geometry::HumanCapsules& body);
 
 class BackgroundModel {
  public:
@@ -75,6 +80,13 @@ class BackgroundModel {
   /// background points, never removes the person's. Null `body`: removeBackground(in, out).
   std::size_t removeBackground(const PointCloud& in, PointCloud& foreground,
                                const geometry::HumanCapsules* body) const;
+
+  /// The cells of a voxel grid of edge `leaf` that removeBackground removes whatever points
+  /// they hold: every point of the cell, and so its centroid, is in the dilated background
+  /// (with no body capsule there: set mask.keepBox to the body's box). A voxel grid that
+  /// skips them (VoxelGrid::setMask) gives the same foreground, faster. Empty mask (leaf 0)
+  /// when the cells would take more than 64 MiB. Throws std::logic_error before ready().
+  void backgroundCells(double leaf, CellMask& mask) const;
 
  private:
   struct Impl;

@@ -25,6 +25,7 @@ struct FusedCloud {
   std::vector<CameraFrameStatus> status;  // per camera, in rig order
   std::size_t valid_depth_pixels = 0;     // over all cameras, before crop and voxel grid
   std::size_t cropped_points = 0;         // after the crop box, before the voxel grid
+  std::size_t masked_points = 0;          // of those, left out by the voxel grid's mask
   /// True when every depth camera delivered its image; false = the frame is invalid evidence.
   bool complete() const;
   void clear();
@@ -48,6 +49,8 @@ class CloudFuser {
   /// sepmon::InputError naming the camera on a wrong image type or size. The cameras are
   /// projected in parallel (TBB); the result does not depend on the thread count.
   void fuse(const std::vector<cv::Mat>& depth, FusedCloud& out);
+  /// Points in the mask's cells are left out of the voxel grid (CloudFilter::setMask).
+  void setMask(const CellMask* mask) { filter_.setMask(mask); }
 
  private:
   std::vector<Camera> cameras_;

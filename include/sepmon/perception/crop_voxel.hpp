@@ -1,5 +1,6 @@
 #pragma once
 // Crop box and voxel-grid down-sampling of point clouds.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -16,6 +17,40 @@ void cropBox(const PointCloud& in, const Aabb& box, PointCloud& out);
 
 /// The valid points of `in`, unorganised (a copy of `in` when it is unorganised).
 void removeInvalid(const PointCloud& in, PointCloud& out);
+
+/// Cells of a voxel grid whose points VoxelGrid drops before down-sampling: cells whose
+/// centroid, wherever in the cell it lies, a later stage would remove anyway (background, see
+/// BackgroundModel::backgroundCells). Cell k = floor(p · (1 / leaf)) per axis in float, as
+/// VoxelGrid computes it. Cells inside the keep box are never dropped.
+struct CellMask {
+  double leaf = 0.0;  // m; 0 = an empty mask
+  std::array<int, 3> lo{0, 0, 0}, dims{0, 0, 0};
+  std::vector<std::uint64_t> bits;                        // x fastest, then y, then z
+  std::array<int, 3> keep_lo{1, 1, 1}, keep_hi{0, 0, 0};  // inclusive; lo > hi = none
+
+  /// Keep every cell that can hold a point of `box` (world frame).
+  void keepBox(const Aabb& box);
+  void keepNone() { keep_lo = {1, 1, 1}, keep_hi = {0, 0, 0}; }
+  /// True when the cell is masked and not kept.
+  bool drops(const std::array<int, 3>& cell) const {
+    bool kept = true;
+    for (int a = 0; a < 3; ++a) {
+      if (cell[a] < lo[a] || cell[a] >= lo[a] + dims[a]) return false;
+      kept = kept && cell[a] >= keep_lo[a] && cell[a] <= keep_hi[a];
+    }
+    if (kept) return false;
+    const std::size_t c = index(cell);
+    return (bits[c >> 6] >> (c & 63)) & 1u;
+  }
+  std::size_t index(const std::array<int, 3>& cell) const {
+    return (static_cast<std::size_t>(cell[2] - lo[2]) * static_cast<std::size_t>(dims[1]) +
+            static_cast<std::size_t>(cell[1] - lo[1])) *
+               static_cast<std::size_t>(dims[0]) +
+           static_cast<std::size_t>(cell[0] - lo[0]);
+  }
+  /// Masked cells (before the keep box).
+  std::size_t count() const;
+};
 
 /// Voxel-grid down-sampling: one output point per occupied voxel, the centroid of its points.
 /// Voxel (i, j, k) = floor(p * (1 / leaf_size)) per axis, computed in float as pcl::VoxelGrid
@@ -37,6 +72,11 @@ class VoxelGrid {
   /// clouds are accumulated in parallel (TBB) and merged in order, so the output is that of
   /// the concatenation up to float rounding of the sums, whatever the thread count.
   void filter(const std::vector<PointCloud>& clouds, PointCloud& out);
+  /// Points in the mask's cells are skipped (null: none). The mask must have this grid's leaf
+  /// size (std::invalid_argument otherwise) and outlive its use.
+  void setMask(const CellMask* mask);
+  /// Points skipped by the mask in the last filter().
+  std::size_t maskedPoints() const;
 
  private:
   void accumulate(const PointCloud& in);
@@ -71,6 +111,8 @@ class VoxelGrid {
   std::uint64_t cache_keys_[kCacheSize];
   std::uint32_t cache_blocks_[kCacheSize];         // brick index
   std::vector<std::unique_ptr<VoxelGrid>> parts_;  // clouds 1, 2, ... of filter(clouds)
+  const CellMask* mask_ = nullptr;
+  std::size_t masked_ = 0;
 };
 
 /// Reference down-sampling with pcl::VoxelGrid (same leaf): centroids in PCL's order, camera
@@ -95,6 +137,10 @@ class CloudFilter {
   void downsample(const PointCloud& in, PointCloud& out);
   /// Voxel step over the concatenation of `clouds`; requires voxel_size > 0.
   void downsample(const std::vector<PointCloud>& clouds, PointCloud& out);
+  /// The voxel grid's mask (VoxelGrid::setMask); ignored without a voxel grid.
+  void setMask(const CellMask* mask);
+  /// Points the mask dropped in the last down-sampling.
+  std::size_t maskedPoints() const { return voxel_ ? voxel_->maskedPoints() : 0; }
 
  private:
   FilterConfig config_;

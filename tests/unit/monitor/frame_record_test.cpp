@@ -42,6 +42,7 @@ FrameRecord sampleRecord() {
   r.person_reason = "continuity";
   r.robot_speed = 0.5;
   r.mc_trials = 100000;
+  r.link_trials = 10000;
   r.latency_ms = 7.5;
   r.faults = {"cam1 late"};
   return r;
@@ -63,6 +64,7 @@ TEST(FrameRecordTest, RoundTripsThroughJson) {
   EXPECT_TRUE(b.p_human.isApprox(a.p_human));
   ASSERT_EQ(b.links.size(), 1u);
   EXPECT_DOUBLE_EQ(b.links[0].hi, 0.834);
+  EXPECT_EQ(b.link_trials, 10000);
   ASSERT_EQ(b.segments.size(), 2u);
   EXPECT_LT(b.segments[1].length, 0.0);
   EXPECT_TRUE(b.guf.validated);

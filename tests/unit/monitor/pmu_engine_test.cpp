@@ -28,6 +28,12 @@ TEST(PmuEngineTest, RejectsBadOptionsAndInputsNamingTheField) {
   bad = PmuOptions{};
   bad.coverage = 1.0;
   EXPECT_THROW(PmuEngine(arm, bad), std::invalid_argument);
+  bad = PmuOptions{};
+  bad.link_trials = -1;
+  EXPECT_THROW(PmuEngine(arm, bad), std::invalid_argument);
+  bad = PmuOptions{};
+  bad.link_trials = 10;  // too few for a 95 % interval
+  EXPECT_THROW(PmuEngine(arm, bad), std::invalid_argument);
   EXPECT_EQ(pmuEngineFromString("fcl"), PmuEngineKind::kFcl);
   EXPECT_THROW(pmuEngineFromString("gjk"), std::invalid_argument);
 
@@ -142,6 +148,42 @@ TEST(PmuEngineTest, KeepsTheSamplesInTrialOrderWhenAsked) {
     for (int l = 0; l < 4; ++l) m = std::min(m, engine.linkSamples(l)[t]);
     EXPECT_EQ(engine.globalSamples()[t], m);
   }
+}
+
+// Per-link summaries from the first min(link_trials, M) trials; the global one from all M.
+TEST(PmuEngineTest, PerLinkSummariesUseTheFirstLinkTrialsOfTheM) {
+  const geometry::RobotModel arm = testArm();
+  const PmuInput in = personInput(standingPerson(0.75, 0.0), 0.01, VecX::Zero(3), 0.002);
+  PmuOptions options;
+  options.trials = 3000;
+  options.keep_samples = true;
+  PmuEngine all(arm, options);
+  PmuResult ref;
+  all.compute(in, 0.1, 5, ref);
+  EXPECT_EQ(ref.link_trials, 3000);
+
+  options.link_trials = 1000;
+  PmuEngine subset(arm, options);
+  PmuResult out;
+  subset.compute(in, 0.1, 5, out);
+  EXPECT_EQ(out.link_trials, 1000);
+  // Same draws: the global minimum is unchanged, and each link's samples are the first 1000
+  // of that link's samples with all M.
+  EXPECT_EQ(out.global.mean, ref.global.mean);
+  EXPECT_EQ(out.global.u, ref.global.u);
+  ASSERT_EQ(out.links.size(), ref.links.size());
+  for (std::size_t l = 0; l < out.links.size(); ++l) {
+    const auto& a = subset.linkSamples(static_cast<int>(l));
+    const auto& b = all.linkSamples(static_cast<int>(l));
+    ASSERT_EQ(a.size(), 1000u);
+    for (std::size_t t = 0; t < a.size(); ++t) ASSERT_EQ(a[t], b[t]) << "link " << l;
+  }
+
+  options.link_trials = 50000;  // more than M: all M
+  PmuEngine clamped(arm, options);
+  clamped.compute(in, 0.1, 5, out);
+  EXPECT_EQ(out.link_trials, 3000);
+  for (std::size_t l = 0; l < out.links.size(); ++l) EXPECT_EQ(out.links[l].u, ref.links[l].u);
 }
 
 }  // namespace

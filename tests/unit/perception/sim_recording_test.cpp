@@ -263,5 +263,53 @@ TEST_F(SimulatedPerceptionTest, CloudDistanceIsWithinThreeCentimetresOrSmaller) 
   }
 }
 
+// The background mask of the voxel grid is an exact shortcut: with it the foreground is the
+// same, point for point and in order, while the grid skips most of the static cell.
+TEST_F(SimulatedPerceptionTest, TheBackgroundMaskLeavesTheForegroundUnchanged) {
+  sim::Simulator& sim = *simulator_;
+  const std::vector<Camera> cams = cameras(*scenario_);
+  CloudFuser plain(cams, FilterConfig{std::nullopt, 0.02});
+  CloudFuser masked(cams, FilterConfig{std::nullopt, 0.02});
+  CellMask mask;
+  background_->backgroundCells(0.02, mask);
+  ASSERT_GT(mask.count(), 0u);
+  masked.setMask(&mask);
+  RobotSelfFilter filter(sim.robot());
+  geometry::RobotState state(sim.robot());
+  FusedCloud a, b;
+  PointCloud fg_a, fg_b;
+  std::mt19937 rng(29);
+  for (long frame : kFrames) {
+    sim.step(frame);
+    geometry::forwardKinematics(sim.robot(), state, sim.frame().q);
+    const geometry::HumanCapsules body = observedBody(sim.frame(), rng);
+    for (const geometry::HumanCapsules* with :
+         {&body, static_cast<const geometry::HumanCapsules*>(nullptr)}) {
+      if (with != nullptr)
+        mask.keepBox(*boundingBox(*with));
+      else
+        mask.keepNone();
+      plain.fuse(sim.frame().depth, a);
+      masked.fuse(sim.frame().depth, b);
+      EXPECT_EQ(a.masked_points, 0u);
+      // Most of the cell's points never reach the grid (the floor, the walls, the table).
+      EXPECT_GT(b.masked_points, b.cropped_points / 2) << frame;
+      EXPECT_LT(b.cloud.size(), a.cloud.size()) << frame;
+      record(frame, with != nullptr ? "masked_fraction_body" : "masked_fraction",
+             static_cast<double>(b.masked_points) / static_cast<double>(b.cropped_points));
+      filter.apply(state, a.cloud);
+      filter.apply(state, b.cloud);
+      background_->removeBackground(a.cloud, fg_a, with);
+      background_->removeBackground(b.cloud, fg_b, with);
+      ASSERT_EQ(fg_a.size(), fg_b.size()) << frame;
+      ASSERT_GT(fg_a.size(), 100u) << frame;  // the person is there
+      for (std::size_t i = 0; i < fg_a.size(); ++i) {
+        ASSERT_EQ(fg_a.xyz[i], fg_b.xyz[i]) << frame << " point " << i;
+        ASSERT_EQ(fg_a.camera[i], fg_b.camera[i]) << frame << " point " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sepmon::perception
