@@ -98,7 +98,8 @@ struct Monitor::Impl {
 // Skipping those cells gives the same foreground with less work (docs/perception.md): the
 // voxel grid never sees most of the static scene.
 void Monitor::Impl::useBackgroundCells(const geometry::HumanCapsules* body) {
-  if (!background.ready() || !(config.filter.voxel_size > 0.0)) return;
+  if (!config.mask_background_cells || !background.ready() || !(config.filter.voxel_size > 0.0))
+    return;
   if (background_cells.leaf == 0.0) {
     background.backgroundCells(config.filter.voxel_size, background_cells);
     fuser.setMask(&background_cells);

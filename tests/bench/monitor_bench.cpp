@@ -130,9 +130,12 @@ void replayFrame(const Replay& r, long k, monitor::FrameInput& out) {
     if (cam.t >= 0.0) cam.t += shift;
 }
 
+// Arguments: scenario, threads, fast (1: the monitor's configuration; 0: the baseline in the
+// same binary, with every point voxelised and the per-link summaries from all M).
 void BM_MonitorFrame(benchmark::State& state) {
   const int scenario = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
+  const bool fast = state.range(2) != 0;
   Replay* r = nullptr;
   try {
     r = &replay(scenario);
@@ -141,7 +144,9 @@ void BM_MonitorFrame(benchmark::State& state) {
     return;
   }
   tbb::task_arena arena(threads);
-  monitor::Monitor mon(r->recording->rig(), *r->model, config());
+  monitor::MonitorConfig c = config();
+  if (!fast) c.mask_background_cells = false, c.pmu.link_trials = 0;
+  monitor::Monitor mon(r->recording->rig(), *r->model, c);
   monitor::FrameInput frame;
   monitor::FrameRecord record;
   long k = 0;
@@ -168,6 +173,7 @@ void BM_MonitorFrame(benchmark::State& state) {
   const double n = static_cast<double>(state.iterations());
   state.counters["scenario"] = scenario;
   state.counters["threads"] = threads;
+  state.counters["fast"] = fast;
   state.counters["perception_ms"] = sum.perception / n;
   state.counters["keypoints_ms"] = sum.keypoints / n;
   state.counters["pmu_ms"] = sum.pmu / n;
@@ -178,8 +184,8 @@ void BM_MonitorFrame(benchmark::State& state) {
 }
 
 BENCHMARK(BM_MonitorFrame)
-    ->ArgNames({"scenario", "threads"})
-    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->ArgNames({"scenario", "threads", "fast"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1}})
     ->Iterations(90)  // one pass over the replay window
     ->UseRealTime()
     ->MeasureProcessCPUTime()
@@ -210,7 +216,7 @@ void BM_PmuOnRecording(benchmark::State& state) {
   monitor::PmuResult out;
   tbb::task_arena arena(1);
   std::size_t k = 0;
-  double pairs = 0.0, evaluated = 0.0, drawn = 0.0;
+  double pairs = 0.0, evaluated = 0.0, drawn = 0.0, pairs_global = 0.0, drawn_global = 0.0;
   auto compute = [&] {
     const monitor::PmuInput& in = (*inputs)[k % inputs->size()];
     arena.execute([&] { engine.compute(in, 0.5, k, out); });
@@ -222,6 +228,8 @@ void BM_PmuOnRecording(benchmark::State& state) {
     pairs += out.pairs_kept;
     evaluated += out.pairs_evaluated;
     drawn += out.inputs_sampled;
+    pairs_global += out.pairs_kept_global;
+    drawn_global += out.inputs_sampled_global;
   }
   const double n = static_cast<double>(state.iterations());
   state.SetItemsProcessed(state.iterations() * options.trials);
@@ -229,7 +237,9 @@ void BM_PmuOnRecording(benchmark::State& state) {
   state.counters["pairs_kept"] = pairs / n;
   state.counters["pairs_total"] = out.pairs_total;
   state.counters["pairs_evaluated"] = evaluated / n;  // per trial, after the blocks' pruning
-  state.counters["inputs_drawn"] = drawn / n;
+  state.counters["inputs_drawn"] = drawn / n;         // in the per-link trials
+  state.counters["pairs_kept_global"] = pairs_global / n;
+  state.counters["inputs_drawn_global"] = drawn_global / n;  // in the others
   state.counters["inputs_total"] = out.inputs_total;
   state.SetLabel(std::string(kScenarios[scenario]) + (fcl ? " fcl M=1e3" : " fast M=1e5"));
 }

@@ -53,6 +53,9 @@ struct MonitorConfig {
   perception::SkeletonInitConfig fitter_init;  // its initialisation from the cloud
   double fit_lost_rms = 0.06;  // m: a fit whose RMS point residual exceeds this is lost (reset)
   std::string background_map;  // a .bt to load instead of learning ("" = learn)
+  /// The voxel grid skips the cells the background removes anyway (same foreground, faster;
+  /// false = grid every point, the baseline of the benchmarks).
+  bool mask_background_cells = true;
 };
 
 /// Defaults for a monitor run (no file).
