@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <octomap/OcTree.h>
+#include <tbb/parallel_for.h>
 
 #include "sepmon/common/error.hpp"
 #include "sepmon/geometry/body_model.hpp"
@@ -397,10 +398,12 @@ void BackgroundModel::backgroundCells(double leaf, CellMask& mask) const {
   mask.bits.clear();
   if (m.voxels.empty()) return;
   // Cell k holds the points with floor(p * inverse) = k, i.e. p in [k, k + 1) / inverse up to
-  // float rounding (~1e-7 relative); the cell widened by kMargin on each side holds them all,
-  // and their centroid. It is background when every background voxel it overlaps is in the
-  // dilated set: sample it at spacing < resolution along each axis, both ends included.
-  constexpr double kMargin = 1e-4;  // m
+  // float rounding (~1e-7 relative). Their centroid, a float sum of n points divided by n, lies
+  // within ~n·6e-8·|p| of the cell: kMargin covers n·|p| up to 3·10^4 m (1000 points at 30 m;
+  // a 2 cm cell holds a few). The cell widened by kMargin is background when every background
+  // voxel it overlaps is in the dilated set: sampled at spacing < resolution along each axis,
+  // both ends included.
+  constexpr double kMargin = 2e-3;  // m
   const float inverse = 1.0f / static_cast<float>(leaf);
   const double edge = 1.0 / static_cast<double>(inverse);
   const double res = m.config.resolution;
@@ -418,10 +421,12 @@ void BackgroundModel::backgroundCells(double leaf, CellMask& mask) const {
   }
   mask.bits.assign((cells + 63) / 64, 0);
   const double span = edge + 2.0 * kMargin;
-  const int samples = static_cast<int>(std::floor(span / res)) + 2;
-  const double step = span / (samples - 1);  // < res
-  std::array<int, 3> cell;
-  for (cell[2] = mask.lo[2]; cell[2] < mask.lo[2] + mask.dims[2]; ++cell[2])
+  const int samples = static_cast<int>(std::floor(span / res)) + 3;
+  const double step = span / (samples - 1);  // <= res · (n + 1) / (n + 2), n = ⌊span / res⌋
+  // Slices in parallel (a one-off when the model becomes ready, inside a frame); neighbouring
+  // slices may share a 64-bit word, so bits are set atomically.
+  tbb::parallel_for(mask.lo[2], mask.lo[2] + mask.dims[2], [&](int z) {
+    std::array<int, 3> cell{0, 0, z};
     for (cell[1] = mask.lo[1]; cell[1] < mask.lo[1] + mask.dims[1]; ++cell[1])
       for (cell[0] = mask.lo[0]; cell[0] < mask.lo[0] + mask.dims[0]; ++cell[0]) {
         const auto at = [&](int a, int i) {
@@ -439,8 +444,9 @@ void BackgroundModel::backgroundCells(double leaf, CellMask& mask) const {
               covered = m.inVoxel(Vec3f(at(0, i), at(1, j), at(2, k)));
         if (!covered) continue;
         const std::size_t c = mask.index(cell);
-        mask.bits[c >> 6] |= std::uint64_t{1} << (c & 63);
+        __atomic_fetch_or(&mask.bits[c >> 6], std::uint64_t{1} << (c & 63), __ATOMIC_RELAXED);
       }
+  });
 }
 
 std::optional<Aabb> boundingBox(const geometry::HumanCapsules& body) {

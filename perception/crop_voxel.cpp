@@ -59,10 +59,17 @@ void removeInvalid(const PointCloud& in, PointCloud& out) {
 
 void CellMask::keepBox(const Aabb& box) {
   const float inverse = 1.0f / static_cast<float>(leaf);
+  // Cell indices beyond the grid's +-2^20 are clamped (a far or non-finite box keeps more,
+  // never less: NaN keeps everything).
+  constexpr float kLimit = 1 << 22;
+  const auto cellOf = [&](double x, float if_nan) {
+    const float f = std::floor(static_cast<float>(x) * inverse);
+    return static_cast<int>(std::isnan(f) ? if_nan : std::clamp(f, -kLimit, kLimit));
+  };
   for (int a = 0; a < 3; ++a) {
     // One cell of margin covers float rounding at the box's faces.
-    keep_lo[a] = static_cast<int>(std::floor(static_cast<float>(box.min[a]) * inverse)) - 1;
-    keep_hi[a] = static_cast<int>(std::floor(static_cast<float>(box.max[a]) * inverse)) + 1;
+    keep_lo[a] = cellOf(box.min[a], -kLimit) - 1;
+    keep_hi[a] = cellOf(box.max[a], kLimit) + 1;
   }
 }
 
@@ -260,6 +267,11 @@ void VoxelGrid::accumulate(const PointCloud& in) {
     if (mask_ != nullptr && mask_->drops({static_cast<int>(index[0] - kAxisOffset),
                                           static_cast<int>(index[1] - kAxisOffset),
                                           static_cast<int>(index[2] - kAxisOffset)})) {
+      // Close the run: a kept voxel's points on either side of a masked one are summed as
+      // two runs, as without the mask (float sums are not associative).
+      flush();
+      run_count = 0;
+      run_key = kEmpty;
       ++masked_;
       continue;
     }

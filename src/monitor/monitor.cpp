@@ -5,6 +5,8 @@
 #include <limits>
 #include <sstream>
 
+#include <tbb/parallel_invoke.h>
+
 #include "sepmon/geometry/human_robot_distance.hpp"
 #include "sepmon/monitor/fitted_observer.hpp"
 #include "sepmon/monitor/human_observer.hpp"
@@ -47,6 +49,7 @@ struct Monitor::Impl {
         exact(model, geometry::RobotGeometry::kCollision),
         envelope(model, geometry::RobotGeometry::kCapsules) {
     config.safety.validate();
+    useBackgroundCells(nullptr);  // a loaded map: build the mask now, not in the first frame
     sigma_q = VecX::Constant(model.nq(), rig.robot.joint_sigma);
     previous_camera_t.assign(rig.cameras.size(), std::numeric_limits<double>::quiet_NaN());
     depth.resize(rig.cameras.size());
@@ -86,6 +89,8 @@ struct Monitor::Impl {
   std::vector<cv::Mat> depth;
   perception::FusedCloud fused;
   perception::PointCloud learnable, foreground;
+  // Merged into the record's faults in the sequential order: the cloud's before the keypoints'.
+  std::vector<std::string> cloud_faults, perception_faults, pmu_faults;
   perception::ClusterResult clusters;
   perception::CloudDistanceResult cloud;
   perception::HumanObservation observation;
@@ -200,6 +205,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   // Keypoints of the person of interest (Type A), before the cloud: their capsules keep the
   // person's cells out of the voxel grid's background mask.
   const Clock::time_point t_keypoints = Clock::now();
+  const std::size_t keypoint_faults = faults.size();  // the cloud's faults go before these
   const bool fit_keypoints = usesSkeletonFitter(config.keypoint_source, in);
   auto personObserved = [&] {
     out.person = observation.person_index;
@@ -230,131 +236,159 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
   geometry::HumanCapsules capsules =
       geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid);
 
-  // Perception: fused cloud without the robot.
-  const Clock::time_point t_perception = Clock::now();
-  bool have_cloud = false;
-  useBackgroundCells(fit_keypoints ? nullptr : &capsules);
-  if (config.evidence.use_cloud && robot_ok) {
-    try {
-      if (in.cloud) {  // cropped and voxelised as fused clouds are (idempotent on those)
-        prepared_filter.apply(in.cloud->cloud, fused.cloud);
-        fused.status = in.cloud->status;
-      } else if (!prepared_cloud) {
-        fuser.fuse(depth, fused);
-      }
-      if (in.cloud || !prepared_cloud) {
-        self_filter.apply(state, fused.cloud);
-        have_cloud = true;
-      }
-    } catch (const std::exception& e) {
-      faults.push_back(std::string("depth: ") + e.what());
-      ev.input_ok = false;
-    }
-  }
-  times.perception = msSince(t_perception);
-  if (fit_keypoints && !have_cloud)
-    fitted.reset(), observation.selection_reason = "fitted: no cloud";
-
-  // Background: learned from the first frames without the person's neighbourhood.
+  // Perception (the cloud, d_cloud) and the propagation (Type B, lambda, the PMU) need only the
+  // keypoints observed above, so with OpenPose keypoints they run side by side (TBB). Fitted
+  // keypoints come from the cloud: there the propagation waits for it. Each part keeps its own
+  // faults and evidence flags, merged in the sequential order, so the record is the same.
+  cloud_faults.clear();
+  perception_faults.clear();
+  pmu_faults.clear();
+  bool cloud_input_ok = true, cloud_cameras_ok = true, pmu_input_ok = true;
   double fit_ms = 0.0;
-  if (have_cloud) {
-    const Clock::time_point t_background = Clock::now();
-    if (!background.ready()) {
-      excludeNear(fused.cloud, capsules, 0.15, learnable);
-      background.learn(learnable);
-      std::ostringstream os;
-      os << "background model learning (" << background.framesLearned() << "/"
-         << config.background.learning_frames << " frames)";
-      faults.push_back(os.str());
-      ev.cameras_ok = false;
-    } else {
-      // The person's capsules at the OpenPose keypoints keep their points in the background's
-      // noise band (feet, a thigh at the table). Not for fitted keypoints: a fit would then
-      // keep the background it has wrongly grown into.
-      background.removeBackground(fused.cloud, foreground, fit_keypoints ? nullptr : &capsules);
-      clusterer.extract(foreground, clusters);
-      if (fit_keypoints) {
-        const Clock::time_point t_fit = Clock::now();
-        fitted.observe(foreground, clusters, observation, faults);
-        geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid, capsules);
-        fit_ms = msSince(t_fit);
-        times.keypoints += fit_ms;
-      }
-      // With the depth images, d_cloud also counts the space hidden behind the visible points
-      // that no camera sees through (a hand behind the forearm): conservative. A prepared
-      // cloud has no images: visible points only.
-      const perception::DepthViews views{&rig.cameras, &depth};
-      cloud_distance.compute(state, clusters.objects, cloud, in.cloud ? nullptr : &views);
-      if (std::isfinite(cloud.d_cloud)) out.d_cloud = std::max(0.0, cloud.d_cloud);
-    }
-    times.perception += msSince(t_background) - fit_ms;
-  }
-
-  if (fit_keypoints) personObserved();
-
-  // Type B: the conservation of bone lengths adds what the sensor model does not explain.
-  if (ev.person_found) conservation.add(observation);
-  const perception::ConservationReport& typeB = conservation.window();
-  pmu_input.skeleton = &skeleton;
-  pmu_input.p = observation.p_world;
-  pmu_input.valid = observation.valid;
-  pmu_input.cov.resize(observation.cov.size());
-  for (std::size_t k = 0; k < observation.cov.size(); ++k)
-    pmu_input.cov[k] =
-        perception::propagatedCovariance(observation.cov[k], typeB, static_cast<int>(k));
-  out.segments.clear();
-  for (std::size_t s = 0; s < skeleton.segments().size(); ++s) {
-    const geometry::Segment& seg = skeleton.segments()[s];
-    SegmentRecord rec{seg.name, -1.0, -1.0};
-    if (observation.valid[seg.a] && observation.valid[seg.b])
-      rec.length = (observation.p_world[seg.a] - observation.p_world[seg.b]).norm();
-    for (const perception::SegmentUncertainty& p : typeB.pairs)
-      if (p.segment == static_cast<int>(s) && p.samples >= 2) rec.u = p.u_m;
-    out.segments.push_back(rec);
-  }
-
-  // λ, the PMU and the exact distance.
-  out.lambda = protectiveSeparationDistance(config.safety, out.robot_speed);
-  const Clock::time_point t_pmu = Clock::now();
-  if (robot_ok && ev.person_found && !capsules.capsules.empty()) {
-    pmu_input.q = in.q;
-    pmu_input.sigma_q = sigma_q;
-    try {
-      pmu.compute(pmu_input, out.lambda, static_cast<std::uint64_t>(std::max(0L, in.frame)),
-                  pmu_result);
-    } catch (const std::invalid_argument& e) {
-      faults.push_back(std::string("PMU: ") + e.what());
-      ev.input_ok = false;
-      pmu_result.has_distance = false;
-    }
-    if (pmu_result.has_distance) {
-      const PmuSummary& g = pmu_result.global;
-      out.has_distance = true;
-      out.d = g.mean;
-      out.u_d = g.u;
-      out.lo = g.lo;
-      out.hi = g.hi;
-      out.shortest_lo = g.shortest_lo;
-      out.shortest_hi = g.shortest_hi;
-      out.p_violation = g.p_violation;
-      out.p_method = g.p_from_tail ? "gaussian_tail" : "mc";
-      out.mc_trials = pmu_result.trials;
-      out.link_trials = pmu_result.link_trials;
-      out.guf = {pmu_result.guf.u, pmu_result.guf.lo, pmu_result.guf.hi, pmu_result.guf.validated};
-      const auto& links = pmu.links();
-      if (pmu_result.closest_link >= 0)
-        out.closest_link = model.links()[links[pmu_result.closest_link]].name;
-      if (pmu_result.closest_segment >= 0)
-        out.closest_segment = skeleton.segments()[pmu_result.closest_segment].name;
-      out.p_robot = pmu_result.p_robot;
-      out.p_human = pmu_result.p_human;
-      for (std::size_t l = 0; l < pmu_result.links.size(); ++l) {
-        const PmuSummary& s = pmu_result.links[l];
-        out.links.push_back({model.links()[links[l]].name, s.mean, s.u, s.lo, s.hi});
+  const auto perceive = [&] {
+    // Perception: fused cloud without the robot.
+    const Clock::time_point t_perception = Clock::now();
+    bool have_cloud = false;
+    useBackgroundCells(fit_keypoints ? nullptr : &capsules);
+    if (config.evidence.use_cloud && robot_ok) {
+      try {
+        if (in.cloud) {  // cropped and voxelised as fused clouds are (idempotent on those)
+          prepared_filter.apply(in.cloud->cloud, fused.cloud);
+          fused.status = in.cloud->status;
+        } else if (!prepared_cloud) {
+          fuser.fuse(depth, fused);
+        }
+        if (in.cloud || !prepared_cloud) {
+          self_filter.apply(state, fused.cloud);
+          have_cloud = true;
+        }
+      } catch (const std::exception& e) {
+        cloud_faults.push_back(std::string("depth: ") + e.what());
+        cloud_input_ok = false;
       }
     }
+    times.perception = msSince(t_perception);
+    if (fit_keypoints && !have_cloud)
+      fitted.reset(), observation.selection_reason = "fitted: no cloud";
+
+    // Background: learned from the first frames without the person's neighbourhood.
+    if (have_cloud) {
+      const Clock::time_point t_background = Clock::now();
+      if (!background.ready()) {
+        excludeNear(fused.cloud, capsules, 0.15, learnable);
+        background.learn(learnable);
+        std::ostringstream os;
+        os << "background model learning (" << background.framesLearned() << "/"
+           << config.background.learning_frames << " frames)";
+        perception_faults.push_back(os.str());
+        cloud_cameras_ok = false;
+      } else {
+        // The person's capsules at the OpenPose keypoints keep their points in the background's
+        // noise band (feet, a thigh at the table). Not for fitted keypoints: a fit would then
+        // keep the background it has wrongly grown into.
+        background.removeBackground(fused.cloud, foreground, fit_keypoints ? nullptr : &capsules);
+        clusterer.extract(foreground, clusters);
+        if (fit_keypoints) {
+          const Clock::time_point t_fit = Clock::now();
+          fitted.observe(foreground, clusters, observation, perception_faults);
+          geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid, capsules);
+          fit_ms = msSince(t_fit);
+          times.keypoints += fit_ms;
+        }
+        // With the depth images, d_cloud also counts the space hidden behind the visible points
+        // that no camera sees through (a hand behind the forearm): conservative. A prepared
+        // cloud has no images: visible points only.
+        const perception::DepthViews views{&rig.cameras, &depth};
+        cloud_distance.compute(state, clusters.objects, cloud, in.cloud ? nullptr : &views);
+        if (std::isfinite(cloud.d_cloud)) out.d_cloud = std::max(0.0, cloud.d_cloud);
+      }
+      times.perception += msSince(t_background) - fit_ms;
+    }
+  };
+  const auto propagate = [&] {
+    // Type B: the conservation of bone lengths adds what the sensor model does not explain.
+    if (ev.person_found) conservation.add(observation);
+    const perception::ConservationReport& typeB = conservation.window();
+    pmu_input.skeleton = &skeleton;
+    pmu_input.p = observation.p_world;
+    pmu_input.valid = observation.valid;
+    pmu_input.cov.resize(observation.cov.size());
+    for (std::size_t k = 0; k < observation.cov.size(); ++k)
+      pmu_input.cov[k] =
+          perception::propagatedCovariance(observation.cov[k], typeB, static_cast<int>(k));
+    out.segments.clear();
+    for (std::size_t s = 0; s < skeleton.segments().size(); ++s) {
+      const geometry::Segment& seg = skeleton.segments()[s];
+      SegmentRecord rec{seg.name, -1.0, -1.0};
+      if (observation.valid[seg.a] && observation.valid[seg.b])
+        rec.length = (observation.p_world[seg.a] - observation.p_world[seg.b]).norm();
+      for (const perception::SegmentUncertainty& p : typeB.pairs)
+        if (p.segment == static_cast<int>(s) && p.samples >= 2) rec.u = p.u_m;
+      out.segments.push_back(rec);
+    }
+
+    // λ, the PMU and the exact distance.
+    out.lambda = protectiveSeparationDistance(config.safety, out.robot_speed);
+    const Clock::time_point t_pmu = Clock::now();
+    if (robot_ok && ev.person_found && !capsules.capsules.empty()) {
+      pmu_input.q = in.q;
+      pmu_input.sigma_q = sigma_q;
+      try {
+        pmu.compute(pmu_input, out.lambda, static_cast<std::uint64_t>(std::max(0L, in.frame)),
+                    pmu_result);
+      } catch (const std::invalid_argument& e) {
+        pmu_faults.push_back(std::string("PMU: ") + e.what());
+        pmu_input_ok = false;
+        pmu_result.has_distance = false;
+      }
+      if (pmu_result.has_distance) {
+        const PmuSummary& g = pmu_result.global;
+        out.has_distance = true;
+        out.d = g.mean;
+        out.u_d = g.u;
+        out.lo = g.lo;
+        out.hi = g.hi;
+        out.shortest_lo = g.shortest_lo;
+        out.shortest_hi = g.shortest_hi;
+        out.p_violation = g.p_violation;
+        out.p_method = g.p_from_tail ? "gaussian_tail" : "mc";
+        out.mc_trials = pmu_result.trials;
+        out.link_trials = pmu_result.link_trials;
+        out.guf = {pmu_result.guf.u, pmu_result.guf.lo, pmu_result.guf.hi,
+                   pmu_result.guf.validated};
+        const auto& links = pmu.links();
+        if (pmu_result.closest_link >= 0)
+          out.closest_link = model.links()[links[pmu_result.closest_link]].name;
+        if (pmu_result.closest_segment >= 0)
+          out.closest_segment = skeleton.segments()[pmu_result.closest_segment].name;
+        out.p_robot = pmu_result.p_robot;
+        out.p_human = pmu_result.p_human;
+        for (std::size_t l = 0; l < pmu_result.links.size(); ++l) {
+          const PmuSummary& s = pmu_result.links[l];
+          out.links.push_back({model.links()[links[l]].name, s.mean, s.u, s.lo, s.hi});
+        }
+      }
+    }
+    times.pmu = msSince(t_pmu);
+  };
+  const auto mergePerception = [&] {
+    faults.insert(faults.begin() + static_cast<std::ptrdiff_t>(keypoint_faults),
+                  cloud_faults.begin(), cloud_faults.end());
+    faults.insert(faults.end(), perception_faults.begin(), perception_faults.end());
+    ev.input_ok = ev.input_ok && cloud_input_ok;
+    ev.cameras_ok = ev.cameras_ok && cloud_cameras_ok;
+  };
+  if (fit_keypoints) {
+    perceive();
+    mergePerception();
+    personObserved();
+    propagate();
+  } else {
+    tbb::parallel_invoke(perceive, propagate);
+    mergePerception();
   }
-  times.pmu = msSince(t_pmu);
+  faults.insert(faults.end(), pmu_faults.begin(), pmu_faults.end());
+  ev.input_ok = ev.input_ok && pmu_input_ok;
   const Clock::time_point t_exact = Clock::now();
   if (robot_ok && !capsules.capsules.empty()) {
     exact.compute(state, capsules, exact_result);
@@ -366,7 +400,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
                                 out.lambda + config.safety.warning_margin);
     if (!hidden.empty()) faults.push_back(hidden), ev.closest_segments_valid = false;
     const std::string unwarmed =
-        unwarmedKeypointNearRobot(skeleton, observation, typeB, state, envelope,
+        unwarmedKeypointNearRobot(skeleton, observation, conservation.window(), state, envelope,
                                   out.lambda + config.safety.warning_margin + kTypeBMargin);
     if (!unwarmed.empty()) faults.push_back(unwarmed), ev.estimator_reliable = false;
   }

@@ -156,6 +156,17 @@ void selfFilter(benchmark::State& st, SelfFilterGeometry geometry) {
   }
   report(st, in.fused.size(), in.fused.size() - removed);
 }
+// The one-off build of the voxel grid's background mask (when the model becomes ready).
+void BM_BackgroundCells(benchmark::State& st) {
+  Inputs& in = inputs();
+  CellMask mask;
+  for (auto _ : st) {
+    in.background->backgroundCells(kVoxel, mask);
+    benchmark::DoNotOptimize(mask.bits.data());
+  }
+  st.counters["cells"] = static_cast<double>(mask.dims[0]) * mask.dims[1] * mask.dims[2];
+  st.counters["masked_cells"] = static_cast<double>(mask.count());
+}
 void BM_SelfFilterCapsules(benchmark::State& st) { selfFilter(st, SelfFilterGeometry::kCapsules); }
 void BM_SelfFilterExact(benchmark::State& st) { selfFilter(st, SelfFilterGeometry::kExact); }
 
@@ -254,6 +265,7 @@ SEPMON_PERCEPTION_BENCH(BM_FusedFilteredCloud)
     ->ArgsProduct({{20, 30, 50}, {0, 1}});
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridSepmon)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridPcl)->Arg(20)->Arg(30)->Arg(50);
+SEPMON_PERCEPTION_BENCH(BM_BackgroundCells);
 SEPMON_PERCEPTION_BENCH(BM_SelfFilterCapsules);
 SEPMON_PERCEPTION_BENCH(BM_SelfFilterExact);
 SEPMON_PERCEPTION_BENCH(BM_BackgroundRemoval);

@@ -165,6 +165,60 @@ TEST(VoxelGridTest, SeveralCloudsGiveTheVoxelsOfTheirConcatenation) {
   }
 }
 
+// A mask of the cells c (leaf 0.02 m, a box of 8 cells a side from cell 0).
+CellMask maskOf(std::initializer_list<std::array<int, 3>> cells) {
+  CellMask m;
+  m.leaf = 0.02;
+  m.lo = {0, 0, 0};
+  m.dims = {8, 8, 8};
+  m.bits.assign((8 * 8 * 8 + 63) / 64, 0);
+  for (const auto& c : cells) m.bits[m.index(c) >> 6] |= std::uint64_t{1} << (m.index(c) & 63);
+  return m;
+}
+
+// Masked cells drop out; every other voxel is what the unmasked grid gives, to the bit, also
+// when its points lie on both sides of a masked point in the input order (two runs, whose sums
+// float rounding would otherwise tell apart) and whatever the keep box.
+TEST(VoxelGridTest, AMaskDropsItsCellsAndLeavesTheOtherVoxelsBitForBit) {
+  const CellMask mask = maskOf({{2, 2, 2}, {3, 2, 2}});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> in_cell(0.0f, 0.0199f);
+  auto pointIn = [&](int i, int j, int k) {
+    return Vec3f(0.02f * i + in_cell(rng), 0.02f * j + in_cell(rng), 0.02f * k + in_cell(rng));
+  };
+  VoxelGrid plain(0.02), masked(0.02);
+  masked.setMask(&mask);
+  PointCloud cloud, a, b;
+  for (int trial = 0; trial < 300; ++trial) {
+    cloud.clear();
+    for (int i = 0; i < 5; ++i) cloud.push_back(pointIn(1, 2, 2), 0);  // V
+    cloud.push_back(pointIn(4, 4, 4), 1);                              // W
+    cloud.push_back(pointIn(1, 2, 2), 0);                              // V
+    cloud.push_back(pointIn(2, 2, 2), 0);                              // masked
+    cloud.push_back(pointIn(1, 2, 2), 0);                              // V
+    cloud.push_back(pointIn(3, 2, 2), 1);                              // masked
+    plain.filter(cloud, a);
+    masked.filter(cloud, b);
+    ASSERT_EQ(a.size(), 4u);
+    ASSERT_EQ(b.size(), 2u);
+    EXPECT_EQ(masked.maskedPoints(), 2u);
+    ASSERT_EQ(b.xyz[0], a.xyz[0]) << "trial " << trial;  // V
+    ASSERT_EQ(b.xyz[1], a.xyz[1]) << "trial " << trial;  // W
+    ASSERT_EQ(b.camera[0], 0);
+  }
+  // A keep box around the masked cells keeps them.
+  CellMask kept = mask;
+  Aabb box{Vec3(0.045, 0.045, 0.045), Vec3(0.05, 0.05, 0.05)};  // in cell (2, 2, 2)
+  kept.keepBox(box);
+  EXPECT_FALSE(kept.drops({2, 2, 2}));
+  EXPECT_FALSE(kept.drops({3, 2, 2}));  // one cell of margin
+  EXPECT_TRUE(mask.drops({2, 2, 2}));
+  kept.keepNone();
+  EXPECT_TRUE(kept.drops({3, 2, 2}));
+  EXPECT_FALSE(kept.drops({9, 2, 2}));  // outside the mask's box
+  EXPECT_THROW(VoxelGrid(0.03).setMask(&mask), std::invalid_argument);
+}
+
 TEST(VoxelGridTest, RejectsBadLeavesAndFarPoints) {
   EXPECT_THROW(VoxelGrid(0.0), std::invalid_argument);
   EXPECT_THROW(VoxelGrid(-1.0), std::invalid_argument);
