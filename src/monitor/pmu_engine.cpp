@@ -3,11 +3,12 @@
 #include "sepmon/monitor/pmu_engine.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -68,8 +69,12 @@ struct PmuEngine::Impl {
   PmuOptions options;
   pmu::PmuFrameBuilder builder;
   pmu::PmuFrame frame;
-  tbb::enumerable_thread_specific<pmu::BlockWorkspace> workspaces;
-  tbb::enumerable_thread_specific<std::unique_ptr<pmu::FclBlockEvaluator>> fcl;
+  // Per thread slot of the arena (tbb::this_task_arena::current_thread_index), grown for each
+  // frame before the parallel loop: a thread allocates nothing in the loop, whichever blocks
+  // it takes (per-thread storage made on a thread's first block made "warmed up" depend on
+  // the scheduling).
+  std::vector<pmu::BlockWorkspace> workspaces;
+  std::vector<std::unique_ptr<pmu::FclBlockEvaluator>> fcl;
   std::vector<double> samples;  // global minimum (M), then link l at M + l·link_trials
   long link_trials = 0;         // of the current compute
   std::vector<unsigned char> block_fallback;
@@ -97,12 +102,23 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
   block_fallback.assign(static_cast<std::size_t>(blocks), 0);
   block_pairs.assign(static_cast<std::size_t>(blocks), 0);
   const bool fast = options.engine == PmuEngineKind::kFast;
+  const auto slots = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
+  if (workspaces.size() < slots) workspaces.resize(slots);
+  if (!fast && fcl.size() < slots) fcl.resize(slots);
+  for (std::size_t s = 0; s < slots; ++s) {
+    workspaces[s].begin(frame, pmu::kBlockTrials);
+    if (fast) continue;
+    if (!fcl[s]) fcl[s] = std::make_unique<pmu::FclBlockEvaluator>(*model);
+    fcl[s]->reserve(frame);
+  }
   // One block per task (simple_partitioner, grain 1): each block writes only its own slice,
   // so the samples do not depend on how TBB spreads the blocks over threads.
   tbb::parallel_for(
       tbb::blocked_range<long>(0, blocks, 1),
       [&](const tbb::blocked_range<long>& range) {
-        pmu::BlockWorkspace& ws = workspaces.local();
+        const auto slot = static_cast<std::size_t>(tbb::this_task_arena::current_thread_index());
+        assert(slot < workspaces.size());
+        pmu::BlockWorkspace& ws = workspaces[slot];
         for (long b = range.begin(); b < range.end(); ++b) {
           const long t0 = b * pmu::kBlockTrials;
           const int count = static_cast<int>(std::min<long>(pmu::kBlockTrials, m - t0));
@@ -116,9 +132,7 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
                     : 0;
             block_pairs[static_cast<std::size_t>(b)] = ws.pairs_evaluated;
           } else {
-            std::unique_ptr<pmu::FclBlockEvaluator>& evaluator = fcl.local();
-            if (!evaluator) evaluator = std::make_unique<pmu::FclBlockEvaluator>(*model);
-            evaluator->evaluate(frame, builder.links(), options.seed, stream, first, count,
+            fcl[slot]->evaluate(frame, builder.links(), options.seed, stream, first, count,
                                 options.robot, ws);
             block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size());
           }

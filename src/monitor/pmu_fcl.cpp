@@ -63,14 +63,8 @@ FclBlockEvaluator::FclBlockEvaluator(const geometry::RobotModel& model)
 
 FclBlockEvaluator::~FclBlockEvaluator() = default;
 
-void FclBlockEvaluator::evaluate(const PmuFrame& frame, const std::vector<int>& links,
-                                 std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
-                                 int count, RobotPerturbation robot, BlockWorkspace& ws) {
+void FclBlockEvaluator::reserve(const PmuFrame& frame) {
   Impl& im = *impl_;
-  ws.begin(frame, count);
-  sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
-  sampleRobot(frame, nullptr, seed, stream, t0, ws);
-  prepareHumans(frame, nullptr, ws);
   if (im.robot_shapes.size() != frame.robots.size()) {
     im.robot_shapes.assign(frame.robots.size(), fcl::Capsuled(0.0, 0.0));
     im.robot_poses.assign(frame.robots.size(), fcl::Transform3d::Identity());
@@ -79,6 +73,17 @@ void FclBlockEvaluator::evaluate(const PmuFrame& frame, const std::vector<int>& 
     im.human_shapes.resize(frame.humans.size(), fcl::Capsuled(0.0, 0.0));
     im.human_poses.resize(frame.humans.size(), fcl::Transform3d::Identity());
   }
+}
+
+void FclBlockEvaluator::evaluate(const PmuFrame& frame, const std::vector<int>& links,
+                                 std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
+                                 int count, RobotPerturbation robot, BlockWorkspace& ws) {
+  Impl& im = *impl_;
+  ws.begin(frame, count);
+  sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
+  sampleRobot(frame, nullptr, seed, stream, t0, ws);
+  prepareHumans(frame, nullptr, ws);
+  reserve(frame);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int i = 0; i < count; ++i) {
     if (robot == RobotPerturbation::kExactFk) {

@@ -18,6 +18,9 @@ class FclBlockEvaluator {
   FclBlockEvaluator(const FclBlockEvaluator&) = delete;
   FclBlockEvaluator& operator=(const FclBlockEvaluator&) = delete;
 
+  /// Grows the workspace for `frame` (evaluate does too; call it first to keep the growth out
+  /// of a parallel loop).
+  void reserve(const PmuFrame& frame);
   /// Per-link minima of trials t0 … t0 + count − 1 into ws.link_min.
   void evaluate(const PmuFrame& frame, const std::vector<int>& links, std::uint64_t seed,
                 std::uint64_t stream, std::uint64_t t0, int count, RobotPerturbation robot,

@@ -15,8 +15,10 @@ TEST(PmuAllocationTest, WarmedUpFramesAllocateNothingOutsideTheGuf) {
   for (PmuEngineKind kind : {PmuEngineKind::kFast, PmuEngineKind::kFcl}) {
     PmuOptions options;
     options.engine = kind;
-    // Enough blocks per frame that both threads take some in the warm-up: a thread's workspace
-    // is made the first time it works for this engine (then reused).
+    // Several blocks per frame, so both threads take some. The engine grows a workspace per
+    // thread slot before each frame's parallel loop, so after one frame of each size nothing
+    // is allocated whichever thread takes which block (before, a thread that took its first
+    // block late allocated then: this test failed on a loaded machine).
     options.trials = kind == PmuEngineKind::kFast ? 20000 : 2048;
     options.link_trials = kind == PmuEngineKind::kFast ? 5000 : 0;
     options.guf = false;  // uncertainty::lawOfPropagation returns matrices
