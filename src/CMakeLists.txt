@@ -8,5 +8,9 @@ sepmon_add_library(core DIRS ${CMAKE_CURRENT_SOURCE_DIR}/io ${CMAKE_CURRENT_SOUR
           spdlog::spdlog TBB::tbb BZip2::BZip2 PkgConfig::LZ4)
 # The PMU's SIMD loops (docs/pmu.md): sqrt must not set errno and FP compares must not be
 # treated as trapping, or GCC cannot if-convert and vectorise them.
-set_source_files_properties(monitor/pmu_kernel.cpp monitor/pmu_sampler.cpp
+set_source_files_properties(monitor/pmu_kernel.cpp
   PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# The sampler's vectorised ziggurat loops must round exactly as its scalar reference (compiled
+# for the baseline ISA, without FMA): no contraction of a·b + c in the AVX clones either.
+set_source_files_properties(monitor/pmu_sampler.cpp
+  PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")

@@ -105,61 +105,73 @@ void sampleKeypoints(const PmuFrame& frame, const Selection* selection, std::uin
   }
 }
 
+void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
+                  BlockWorkspace& ws) {
+  if (!frame.joints_drawn || ws.joints_ready) return;
+  drawSlotNormals(seed, stream, kJointSlot, frame.nq, t0, ws.count, ws.joints.data(), kBlockTrials,
+                  ws.words.data());
+  ws.joint_reach = std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials,
+                                         frame.k * frame.k, ws.count, ws.outside.data()));
+  ws.joints_ready = true;
+}
+
+void prepareRobot(const PmuFrame& frame, int r, BlockWorkspace& ws) {
+  const auto ri = static_cast<std::size_t>(r);
+  if (ws.robot_ready[ri]) return;
+  assert(!frame.joints_drawn || ws.joints_ready);
+  const int n = ws.count;
+  const RobotTerm& rt = frame.robots[ri];
+  double* e = ws.robot_ends.data() + 6 * ri * B;
+  // Without joint draws the ends are constants: fill the whole block, so that later
+  // (shorter) blocks of the frame reuse them.
+  const int m = frame.joints_drawn ? n : kBlockTrials;
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (frame.joints_drawn) {
+      linearEndpoint(rt.a[static_cast<Eigen::Index>(c)],
+                     rt.Ga.row(static_cast<Eigen::Index>(c)).data(), frame.nq, ws.joints.data(),
+                     kBlockTrials, n, e + c * B);
+      linearEndpoint(rt.b[static_cast<Eigen::Index>(c)],
+                     rt.Gb.row(static_cast<Eigen::Index>(c)).data(), frame.nq, ws.joints.data(),
+                     kBlockTrials, n, e + (3 + c) * B);
+    } else {
+      std::fill(e + c * B, e + (c + 1) * B, rt.a[static_cast<Eigen::Index>(c)]);
+      std::fill(e + (3 + c) * B, e + (4 + c) * B, rt.b[static_cast<Eigen::Index>(c)]);
+    }
+  }
+  double* core = ws.robot_cores.data() + 5 * ri * B;
+  prepareCore(ws.robotSegment(r), m, core, core + B, core + 2 * B, core + 3 * B, core + 4 * B);
+  ws.robot_ready[ri] = 1;
+}
+
 void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
                  std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws) {
-  const int n = ws.count;
-  if (frame.joints_drawn && !ws.joints_ready) {
-    drawSlotNormals(seed, stream, kJointSlot, frame.nq, t0, n, ws.joints.data(), kBlockTrials,
-                    ws.words.data());
-    ws.joint_reach = std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials,
-                                           frame.k * frame.k, n, ws.outside.data()));
-    ws.joints_ready = true;
+  sampleJoints(frame, seed, stream, t0, ws);
+  for (std::size_t r = 0; r < frame.robots.size(); ++r)
+    if (!selection || selection->robot_used[r]) prepareRobot(frame, static_cast<int>(r), ws);
+}
+
+void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws) {
+  const auto hi = static_cast<std::size_t>(h);
+  if (ws.human_ready[hi]) return;
+  const HumanTerm& term = frame.humans[hi];
+  assert(ws.keypoint_ready[static_cast<std::size_t>(term.a)] &&
+         ws.keypoint_ready[static_cast<std::size_t>(term.b)]);
+  if (term.extension > 0.0) {
+    const double* ka = ws.keypoints.data() + 3 * static_cast<std::size_t>(term.a) * B;
+    const double* kb = ws.keypoints.data() + 3 * static_cast<std::size_t>(term.b) * B;
+    double* e = ws.human_ends.data() + 3 * hi * B;
+    extensionEnds({ka, ka + B, ka + 2 * B, kb, kb + B, kb + 2 * B}, term.extension, ws.count, e,
+                  e + B, e + 2 * B);
   }
-  for (std::size_t r = 0; r < frame.robots.size(); ++r) {
-    if (ws.robot_ready[r] || (selection && !selection->robot_used[r])) continue;
-    const RobotTerm& rt = frame.robots[r];
-    double* e = ws.robot_ends.data() + 6 * r * B;
-    // Without joint draws the ends are constants: fill the whole block, so that later
-    // (shorter) blocks of the frame reuse them.
-    const int m = frame.joints_drawn ? n : kBlockTrials;
-    for (std::size_t c = 0; c < 3; ++c) {
-      if (frame.joints_drawn) {
-        linearEndpoint(rt.a[static_cast<Eigen::Index>(c)],
-                       rt.Ga.row(static_cast<Eigen::Index>(c)).data(), frame.nq, ws.joints.data(),
-                       kBlockTrials, n, e + c * B);
-        linearEndpoint(rt.b[static_cast<Eigen::Index>(c)],
-                       rt.Gb.row(static_cast<Eigen::Index>(c)).data(), frame.nq, ws.joints.data(),
-                       kBlockTrials, n, e + (3 + c) * B);
-      } else {
-        std::fill(e + c * B, e + (c + 1) * B, rt.a[static_cast<Eigen::Index>(c)]);
-        std::fill(e + (3 + c) * B, e + (4 + c) * B, rt.b[static_cast<Eigen::Index>(c)]);
-      }
-    }
-    double* core = ws.robot_cores.data() + 5 * r * B;
-    prepareCore(ws.robotSegment(static_cast<int>(r)), m, core, core + B, core + 2 * B, core + 3 * B,
-                core + 4 * B);
-    ws.robot_ready[r] = 1;
-  }
+  double* core = ws.human_cores.data() + 5 * hi * B;
+  prepareCore(ws.humanSegment(frame, h), ws.count, core, core + B, core + 2 * B, core + 3 * B,
+              core + 4 * B);
+  ws.human_ready[hi] = 1;
 }
 
 void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorkspace& ws) {
-  for (std::size_t h = 0; h < frame.humans.size(); ++h) {
-    if (ws.human_ready[h] || (selection && !selection->human_used[h])) continue;
-    const HumanTerm& term = frame.humans[h];
-    assert(ws.keypoint_ready[static_cast<std::size_t>(term.a)] &&
-           ws.keypoint_ready[static_cast<std::size_t>(term.b)]);
-    if (term.extension > 0.0) {
-      const double* ka = ws.keypoints.data() + 3 * static_cast<std::size_t>(term.a) * B;
-      const double* kb = ws.keypoints.data() + 3 * static_cast<std::size_t>(term.b) * B;
-      double* e = ws.human_ends.data() + 3 * h * B;
-      extensionEnds({ka, ka + B, ka + 2 * B, kb, kb + B, kb + 2 * B}, term.extension, ws.count, e,
-                    e + B, e + 2 * B);
-    }
-    double* core = ws.human_cores.data() + 5 * h * B;
-    prepareCore(ws.humanSegment(frame, static_cast<int>(h)), ws.count, core, core + B, core + 2 * B,
-                core + 3 * B, core + 4 * B);
-    ws.human_ready[h] = 1;
-  }
+  for (std::size_t h = 0; h < frame.humans.size(); ++h)
+    if (!selection || selection->human_used[h]) prepareHuman(frame, static_cast<int>(h), ws);
 }
 
 namespace {
@@ -213,20 +225,17 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
                        std::uint64_t stream, std::uint64_t t0, int count, BlockWorkspace& ws) {
   ws.begin(frame, count);
   sampleKeypoints(frame, &selection, seed, stream, t0, ws);
-  sampleRobot(frame, &selection, seed, stream, t0, ws);
+  sampleJoints(frame, seed, stream, t0, ws);
   const bool fallback = std::any_of(ws.outside.begin(), ws.outside.begin() + count,
                                     [](unsigned char o) { return o != 0; });
   // A drawn input left the box: the pruning bounds do not hold for this block, so it is
   // evaluated exactly as the unpruned engine would (every input drawn, every pair).
   const Selection* used = fallback ? nullptr : &selection;
-  if (fallback) {
-    sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
-    sampleRobot(frame, nullptr, seed, stream, t0, ws);
-  }
+  if (fallback) sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
   const std::size_t np = frame.pairs.size();
   const bool block_pruning = !fallback && selection.pruned;
   if (block_pruning) pruneBlock(frame, selection, ws);
-  prepareHumans(frame, used, ws);
+  // The robot ends and both capsules' cores only for the pairs the block evaluates.
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::fill(ws.link_min.begin(), ws.link_min.begin() + static_cast<std::ptrdiff_t>(frame.links * B),
             kInf);
@@ -236,6 +245,8 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
     const PairTerm& p = frame.pairs[i];
     const RobotTerm& rt = frame.robots[static_cast<std::size_t>(p.robot)];
     const HumanTerm& ht = frame.humans[static_cast<std::size_t>(p.human)];
+    prepareRobot(frame, p.robot, ws);
+    prepareHuman(frame, p.human, ws);
     accumulatePairMinimum(ws.robotCore(p.robot), ws.humanCore(frame, p.human),
                           rt.radius + ht.radius, count,
                           ws.link_min.data() + static_cast<std::size_t>(rt.link) * B);

@@ -61,13 +61,41 @@ void lanesScalar(const RoundKeys& rk, std::uint64_t n0, std::uint64_t stride, st
 // Four vectors per step: independent chains hide the multiply latency.
 constexpr int kVectors = 4;
 
+// The ten rounds on kVectors vectors of 8 lanes (x0 … x3: the counter words in 64-bit lanes),
+// then the words (low halves) to out[k·ld + i], k = 0 … 3.
+__attribute__((target("avx512f"))) inline void roundsAvx512(
+    __m512i (&x0)[kVectors], __m512i (&x1)[kVectors], __m512i (&x2)[kVectors],
+    __m512i (&x3)[kVectors], const RoundKeys& rk, std::uint64_t* out, std::size_t ld) {
+  constexpr int kLanes = 8;
+  const __m512i m0 = _mm512_set1_epi64(kM0);
+  const __m512i m1 = _mm512_set1_epi64(kM1);
+  const __m512i low = _mm512_set1_epi64(0xffffffffLL);
+  for (int r = 0; r < kRounds; ++r) {
+    const __m512i k0 = _mm512_set1_epi64(rk.k0[r]);
+    const __m512i k1 = _mm512_set1_epi64(rk.k1[r]);
+    for (int v = 0; v < kVectors; ++v) {
+      const __m512i p0 = _mm512_mul_epu32(x0[v], m0);
+      const __m512i p1 = _mm512_mul_epu32(x2[v], m1);
+      x0[v] = _mm512_ternarylogic_epi64(_mm512_srli_epi64(p1, 32), x1[v], k0, 0x96);  // a^b^c
+      x2[v] = _mm512_ternarylogic_epi64(_mm512_srli_epi64(p0, 32), x3[v], k1, 0x96);
+      x1[v] = p1;
+      x3[v] = p0;
+    }
+  }
+  for (int v = 0; v < kVectors; ++v) {
+    std::uint64_t* o = out + static_cast<std::size_t>(v * kLanes);
+    _mm512_storeu_si512(o, _mm512_and_si512(x0[v], low));
+    _mm512_storeu_si512(o + ld, _mm512_and_si512(x1[v], low));
+    _mm512_storeu_si512(o + 2 * ld, _mm512_and_si512(x2[v], low));
+    _mm512_storeu_si512(o + 3 * ld, _mm512_and_si512(x3[v], low));
+  }
+}
+
 __attribute__((target("avx512f"))) void lanesAvx512(const RoundKeys& rk, std::uint64_t n0,
                                                     std::uint64_t stride, std::uint32_t c1_high,
                                                     std::uint32_t c2, std::uint32_t c3, int padded,
                                                     std::uint64_t* out, int ld) {
   constexpr int kLanes = 8;
-  const __m512i m0 = _mm512_set1_epi64(kM0);
-  const __m512i m1 = _mm512_set1_epi64(kM1);
   const __m512i low = _mm512_set1_epi64(0xffffffffLL);
   const __m512i high = _mm512_set1_epi64(static_cast<long long>(c1_high));
   const __m512i offsets =
@@ -75,7 +103,6 @@ __attribute__((target("avx512f"))) void lanesAvx512(const RoundKeys& rk, std::ui
                        static_cast<long long>(5 * stride), static_cast<long long>(4 * stride),
                        static_cast<long long>(3 * stride), static_cast<long long>(2 * stride),
                        static_cast<long long>(stride), 0);
-  const auto l = static_cast<std::size_t>(ld);
   for (int i = 0; i < padded; i += kVectors * kLanes) {
     __m512i x0[kVectors], x1[kVectors], x2[kVectors], x3[kVectors];
     for (int v = 0; v < kVectors; ++v) {
@@ -86,25 +113,25 @@ __attribute__((target("avx512f"))) void lanesAvx512(const RoundKeys& rk, std::ui
       x2[v] = _mm512_set1_epi64(c2);
       x3[v] = _mm512_set1_epi64(c3);
     }
-    for (int r = 0; r < kRounds; ++r) {
-      const __m512i k0 = _mm512_set1_epi64(rk.k0[r]);
-      const __m512i k1 = _mm512_set1_epi64(rk.k1[r]);
-      for (int v = 0; v < kVectors; ++v) {
-        const __m512i p0 = _mm512_mul_epu32(x0[v], m0);
-        const __m512i p1 = _mm512_mul_epu32(x2[v], m1);
-        x0[v] = _mm512_ternarylogic_epi64(_mm512_srli_epi64(p1, 32), x1[v], k0, 0x96);  // a^b^c
-        x2[v] = _mm512_ternarylogic_epi64(_mm512_srli_epi64(p0, 32), x3[v], k1, 0x96);
-        x1[v] = p1;
-        x3[v] = p0;
-      }
-    }
+    roundsAvx512(x0, x1, x2, x3, rk, out + i, static_cast<std::size_t>(ld));
+  }
+}
+
+__attribute__((target("avx512f"))) void countersAvx512(const RoundKeys& rk, const std::uint32_t* c0,
+                                                       const std::uint32_t* c1, std::uint32_t c2,
+                                                       std::uint32_t c3, int padded,
+                                                       std::uint64_t* out, int ld) {
+  constexpr int kLanes = 8;
+  for (int i = 0; i < padded; i += kVectors * kLanes) {
+    __m512i x0[kVectors], x1[kVectors], x2[kVectors], x3[kVectors];
     for (int v = 0; v < kVectors; ++v) {
-      std::uint64_t* o = out + static_cast<std::size_t>(i + v * kLanes);
-      _mm512_storeu_si512(o, _mm512_and_si512(x0[v], low));
-      _mm512_storeu_si512(o + l, _mm512_and_si512(x1[v], low));
-      _mm512_storeu_si512(o + 2 * l, _mm512_and_si512(x2[v], low));
-      _mm512_storeu_si512(o + 3 * l, _mm512_and_si512(x3[v], low));
+      const int at = i + v * kLanes;
+      x0[v] = _mm512_cvtepu32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(c0 + at)));
+      x1[v] = _mm512_cvtepu32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(c1 + at)));
+      x2[v] = _mm512_set1_epi64(c2);
+      x3[v] = _mm512_set1_epi64(c3);
     }
+    roundsAvx512(x0, x1, x2, x3, rk, out + i, static_cast<std::size_t>(ld));
   }
 }
 
@@ -149,6 +176,15 @@ __attribute__((target("avx2"))) void lanesAvx2(const RoundKeys& rk, std::uint64_
       for (std::size_t k = 0; k < 4; ++k)
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + k * l), _mm256_and_si256(words[k], low));
     }
+  }
+}
+
+void countersScalar(const RoundKeys& rk, const std::uint32_t* c0, const std::uint32_t* c1,
+                    std::uint32_t c2, std::uint32_t c3, int padded, std::uint64_t* out, int ld) {
+  const auto l = static_cast<std::size_t>(ld);
+  for (int i = 0; i < padded; ++i) {
+    const PhiloxWords w = scalarRounds({c0[i], c1[i], c2, c3}, rk);
+    for (std::size_t k = 0; k < 4; ++k) out[k * l + static_cast<std::size_t>(i)] = w[k];
   }
 }
 
@@ -203,6 +239,24 @@ void philox4x32Lanes(PhiloxIsa isa, PhiloxKey key, std::uint64_t n0, std::uint64
 void philox4x32Lanes(PhiloxKey key, std::uint64_t n0, std::uint64_t stride, std::uint32_t c1_high,
                      std::uint32_t c2, std::uint32_t c3, int count, std::uint64_t* out, int ld) {
   philox4x32Lanes(bestIsa(), key, n0, stride, c1_high, c2, c3, count, out, ld);
+}
+
+void philox4x32Counters(PhiloxIsa isa, PhiloxKey key, const std::uint32_t* c0,
+                        const std::uint32_t* c1, std::uint32_t c2, std::uint32_t c3, int count,
+                        std::uint64_t* out, int ld) {
+  assert(count >= 0 && philoxIsaSupported(isa));
+  const int padded = (count + kPhiloxLanePad - 1) / kPhiloxLanePad * kPhiloxLanePad;
+  assert(ld >= padded);
+  const RoundKeys rk = roundKeys(key);
+  if (isa == PhiloxIsa::kAvx512)
+    countersAvx512(rk, c0, c1, c2, c3, padded, out, ld);
+  else
+    countersScalar(rk, c0, c1, c2, c3, padded, out, ld);
+}
+
+void philox4x32Counters(PhiloxKey key, const std::uint32_t* c0, const std::uint32_t* c1,
+                        std::uint32_t c2, std::uint32_t c3, int count, std::uint64_t* out, int ld) {
+  philox4x32Counters(bestIsa(), key, c0, c1, c2, c3, count, out, ld);
 }
 
 }  // namespace sepmon::monitor::pmu

@@ -3,11 +3,12 @@
 namespace sepmon::uncertainty::detail {
 namespace {
 
-NormalZiggurat buildNormalZiggurat() {
-  constexpr int n = NormalZiggurat::kLayers;
-  constexpr double r = NormalZiggurat::kTailStart;
-  constexpr double v = NormalZiggurat::kLayerArea;
-  NormalZiggurat z{};
+template <int Layers>
+NormalZiggurat<Layers> buildNormalZiggurat() {
+  constexpr int n = Layers;
+  constexpr double r = NormalZiggurat<Layers>::kTailStart;
+  constexpr double v = NormalZiggurat<Layers>::kLayerArea;
+  NormalZiggurat<Layers> z{};
   double f = std::exp(-0.5 * r * r);  // unnormalised density exp(-x²/2)
   z.x[0] = v / f;
   z.x[1] = r;
@@ -18,14 +19,19 @@ NormalZiggurat buildNormalZiggurat() {
     f = std::exp(-0.5 * z.x[i] * z.x[i]);
   }
   for (int i = 0; i < n; ++i) z.ratio[i] = z.x[i + 1] / z.x[i];
+  for (int i = 0; i <= n; ++i) z.f[i] = std::exp(-0.5 * z.x[i] * z.x[i]);
   return z;
 }
 
 }  // namespace
 
-const NormalZiggurat& normalZiggurat() {
-  static const NormalZiggurat tables = buildNormalZiggurat();
+template <int Layers>
+const NormalZiggurat<Layers>& normalZiggurat() {
+  static const NormalZiggurat<Layers> tables = buildNormalZiggurat<Layers>();
   return tables;
 }
+
+template const NormalZiggurat<128>& normalZiggurat<128>();
+template const NormalZiggurat<256>& normalZiggurat<256>();
 
 }  // namespace sepmon::uncertainty::detail

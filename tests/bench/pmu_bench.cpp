@@ -17,6 +17,8 @@
 #include "sepmon/geometry/body_model.hpp"
 #include "sepmon/geometry/robot_model.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
+#include "sepmon/monitor/pmu_sampler.hpp"
+#include "sepmon/uncertainty/random_stream.hpp"
 
 namespace {
 
@@ -80,6 +82,45 @@ BENCHMARK(BM_Pmu)
     ->MeasureProcessCPUTime()  // CPU of all threads: the cost, whatever else runs on the machine
     ->Unit(benchmark::kMillisecond);
 
+// The PMU's batched normals (pmu::drawSlotNormals: Philox4x32 lanes, a 256-layer ziggurat's
+// vectorised fast path, the rejects finished on their own counters) against the scalar
+// RandomStream::normal() (Philox4x64, 128 layers) of the generic Monte Carlo engine: n normals
+// for each trial of one slot in blocks of 256 trials, as a frame draws a keypoint or the joints.
+void BM_SlotNormals(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  constexpr int kBlock = 256;
+  std::vector<double> out(static_cast<std::size_t>(n) * kBlock);
+  std::vector<std::uint64_t> words(
+      static_cast<std::size_t>(sepmon::monitor::pmu::slotWordsSize(n, kBlock)));
+  std::uint64_t t0 = 0;
+  for (auto _ : state) {
+    sepmon::monitor::pmu::drawSlotNormals(1, 7, 3, n, t0, kBlock, out.data(), kBlock, words.data());
+    t0 += kBlock;
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n * kBlock);
+}
+BENCHMARK(BM_SlotNormals)->Arg(3)->Arg(6);
+
+void BM_RandomStreamNormals(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  constexpr int kBlock = 256;
+  std::vector<double> out(static_cast<std::size_t>(n) * kBlock);
+  std::uint64_t t0 = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < kBlock; ++i) {
+      sepmon::uncertainty::RandomStream rng(1, 7, t0 + static_cast<std::uint64_t>(i));
+      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j) * kBlock + i] = rng.normal();
+    }
+    t0 += kBlock;
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n * kBlock);
+}
+BENCHMARK(BM_RandomStreamNormals)->Arg(3)->Arg(6);
+
 // Prints the console table, then FCL ÷ fast time per trial for every scene and thread count.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
@@ -88,7 +129,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
       // With --benchmark_repetitions the median aggregate is used, else the single run.
       const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
       if (run.run_type == Run::RT_Aggregate && !median) continue;
-      if (run.error_occurred) continue;
+      if (run.error_occurred || run.counters.count("scene") == 0) continue;  // not BM_Pmu
       const auto at = [&](const char* name) { return run.counters.at(name).value; };
       const double per_trial = run.GetAdjustedRealTime() /
                                benchmark::GetTimeUnitMultiplier(run.time_unit) / at("trials");

@@ -49,12 +49,17 @@ struct BlockWorkspace {
 /// that `selection` draws, or all of them when `selection` is null. Marks `outside`.
 void sampleKeypoints(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
                      std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws);
-/// Draws the joint normals (if the frame draws joints; marks `outside`) and sets the
-/// linearised ends and cores of the robot terms `selection` uses (all when null).
+/// Draws the joint normals of the block if the frame draws joints (once; marks `outside`).
+void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
+                  BlockWorkspace& ws);
+/// The linearised ends and the core of robot term r (once per block; the joints drawn).
+void prepareRobot(const PmuFrame& frame, int r, BlockWorkspace& ws);
+/// sampleJoints, then prepareRobot for the robot terms `selection` uses (all when null).
 void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
                  std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws);
-/// Extension ends and cores of the human terms `selection` uses (all when null); their
-/// keypoints must have been sampled.
+/// Extension ends and core of human term h (once per block; its keypoints sampled).
+void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws);
+/// prepareHuman for the human terms `selection` uses (all when null).
 void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorkspace& ws);
 
 /// The fast engine on one block: per-link minima over the pairs `selection` keeps, pruned

@@ -7,8 +7,8 @@
 // Generator: Philox4x32-10 (pmu_philox.hpp), key = (lo32(seed), hi32(seed)), counter
 //   (lo32(N), hi16(N) | sub·2^16, lo32(stream), hi32(stream)),  N = trial·256 + slot < 2^48.
 // Normal j of a slot comes first from call sub = ⌊j/3⌋ (three normals per 128-bit call):
-// word p = j mod 3 gives the top 32 bits of a 35-bit uniform, word 3 bits 10p … 10p + 9 its low
-// 3 bits and the 7-bit ziggurat layer. The ziggurat's fast path accepts 97.2 % of these;
+// word p = j mod 3 gives the top 32 bits of a 34-bit uniform, word 3 bits 10p … 10p + 9 its low
+// 2 bits and the 8-bit layer of a 256-layer ziggurat. Its fast path accepts 98.5 % of these;
 // the others continue in normal j's own redraw counters sub = 256·(j + 1) + k, k = 0, 1, …
 // (uncertainty::detail::zigguratNormal with 64-bit words), so a redraw never shifts another
 // normal. Distinct (seed, stream, trial, slot, j) never share a counter.
@@ -32,9 +32,9 @@ inline std::uint64_t slotCounter(std::uint64_t trial, int slot) {
   return trial * static_cast<std::uint64_t>(kSlotsPerTrial) + static_cast<std::uint64_t>(slot);
 }
 
-/// Largest |z| a draw can have: beyond the base layer's r only the tail, r − ln(U)/r with a
-/// 53-bit uniform U ≥ 2⁻⁵⁴, so |z| ≤ r + 54·ln 2 / r ≈ 14.32. The engine's pruning uses it for
-/// inputs it does not draw.
+/// Largest |z| a draw can have: beyond the base layer's r = 3.654 only the tail, r − ln(U)/r
+/// with a 53-bit uniform U ≥ 2⁻⁵⁴, so |z| ≤ r + 54·ln 2 / r ≈ 13.89. The engine's pruning uses it
+/// for inputs it does not draw.
 double normalDrawBound();
 
 /// The scalar reference: normal j (< kMaxSlotNormals) of input group `slot` in `trial`,

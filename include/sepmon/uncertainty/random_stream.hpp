@@ -7,35 +7,94 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace sepmon::uncertainty {
 
 namespace detail {
-/// Ziggurat tables for the standard normal (Marsaglia & Tsang 2000, layer test as in Doornik 2005).
-struct NormalZiggurat {
-  static constexpr int kLayers = 128;
-  static constexpr double kTailStart = 3.442619855899;       // r: start of the base layer's tail
-  static constexpr double kLayerArea = 9.91256303526217e-3;  // v: area of every layer
-  double x[kLayers + 1];  // layer right edges, x[0] = v / f(r) (base), x[1] = r, x[128] = 0
-  double ratio[kLayers];  // x[i + 1] / x[i]: inside this fraction a draw is surely under f
+/// Ziggurat tables for the standard normal with `Layers` layers of equal area (Marsaglia &
+/// Tsang 2000, layer test as in Doornik 2005). 128 layers serve RandomStream, 256 the PMU's
+/// batched sampler (1.5 % of first attempts leave the fast path instead of 2.8 %).
+template <int Layers>
+struct ZigguratConstants;
+template <>
+struct ZigguratConstants<128> {
+  static constexpr double r = 3.442619855899;  // start of the base layer's tail
+  // v = r·f(r) + ∫_r^∞ f(x) dx, the area of every layer (f(x) = exp(−x²/2))
+  static constexpr double v = 9.91256303526217e-3;
 };
-const NormalZiggurat& normalZiggurat();
+template <>
+struct ZigguratConstants<256> {
+  static constexpr double r = 3.6541528853610088;
+  static constexpr double v = 4.928673233974658e-3;
+};
+
+template <int Layers>
+struct NormalZiggurat {
+  static constexpr int kLayers = Layers;
+  static constexpr std::uint64_t kLayerMask = Layers - 1;
+  static constexpr double kTailStart = ZigguratConstants<Layers>::r;  // r
+  static constexpr double kLayerArea = ZigguratConstants<Layers>::v;  // v
+  double x[Layers + 1];  // layer right edges, x[0] = v / f(r) (base), x[1] = r, x[Layers] = 0
+  double ratio[Layers];  // x[i + 1] / x[i]: inside this fraction a draw is surely under f
+  double f[Layers + 1];  // f(x[i]) = exp(−x[i]²/2): the wedge test needs one exp
+};
+/// The tables, built once (Layers = 128 or 256).
+template <int Layers>
+const NormalZiggurat<Layers>& normalZiggurat();
+
+/// e^t for −708 ≤ t ≤ 0, in plain multiplies and adds (no table, no branch, no library call),
+/// so a loop of it vectorises and gives the same bits as the scalar call when both are compiled
+/// without FMA contraction: t = k·ln 2 + r with |r| ≤ ln 2 / 2 (Cody–Waite, ln 2 split so that
+/// k·ln2_hi is exact), e^r by its Taylor polynomial to r¹³/13! (truncation < 2e-17 relative),
+/// times 2^k through the exponent bits. Within a few ulp of std::exp (RandomStreamTest).
+inline double expNonPositive(double t) noexcept {
+  constexpr double kLog2e = 1.4426950408889634;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: k·kLn2Hi exact
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kShifter = 0x1.8p52;  // adding it rounds to an integer in the low bits
+  const double kd = t * kLog2e + kShifter;
+  const double k = kd - kShifter;
+  const double r = (t - k * kLn2Hi) - k * kLn2Lo;
+  double p = 1.0 / 6227020800.0;  // 1/13!
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  std::uint64_t bits;
+  std::memcpy(&bits, &kd, sizeof bits);  // the low 12 bits hold k mod 4096
+  bits = (bits + 1023) << 52;            // 2^k for −1022 ≤ k ≤ 0
+  double scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
 
 /// Uniform on (0, 1) from the top 53 bits of a word, centred in its cell (never 0 or 1).
 inline double toOpenUnit(std::uint64_t word) noexcept {
   return (static_cast<double>(word >> 11) + 0.5) * 0x1.0p-53;
 }
 
-/// The ziggurat from a first attempt: `u` uniform on (−1, 1) and `layer` uniform on 0 … 127,
-/// independent. Rejected attempts continue with 64-bit words of `source` (u from the top 53
-/// bits, the layer from the low 7) and its uniforms; the base layer's tail (beyond r) by
-/// Marsaglia's exponential proposal. Source: bits() → 64 random bits, uniform() → (0, 1).
-template <class Source>
-double zigguratNormal(const NormalZiggurat& z, double u, int layer, Source& source) noexcept {
+/// The ziggurat from a first attempt: `u` uniform on (−1, 1) and `layer` uniform on
+/// 0 … Layers − 1, independent. Rejected attempts continue with 64-bit words of `source` (u from
+/// the top 53 bits, the layer from the low log2(Layers)) and its uniforms; the base layer's tail
+/// (beyond r) by Marsaglia's exponential proposal. Source: bits() → 64 random bits,
+/// uniform() → (0, 1).
+template <int Layers, class Source>
+double zigguratNormal(const NormalZiggurat<Layers>& z, double u, int layer,
+                      Source& source) noexcept {
   for (;;) {
     if (std::fabs(u) < z.ratio[layer]) return u * z.x[layer];
     if (layer == 0) {
-      constexpr double r = NormalZiggurat::kTailStart;
+      constexpr double r = NormalZiggurat<Layers>::kTailStart;
       double x;
       double y;
       do {
@@ -44,13 +103,13 @@ double zigguratNormal(const NormalZiggurat& z, double u, int layer, Source& sour
       } while (2.0 * y < x * x);
       return u < 0.0 ? -(r + x) : r + x;
     }
+    // The wedge: a height uniform between f at the layer's inner and outer edges, under f(x)?
     const double x = u * z.x[layer];
-    const double f_outer = std::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
-    const double f_inner = std::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
-    if (f_inner + source.uniform() * (f_outer - f_inner) < 1.0) return x;
+    const double y = z.f[layer + 1] + source.uniform() * (z.f[layer] - z.f[layer + 1]);
+    if (y < expNonPositive(-0.5 * x * x)) return x;
     const std::uint64_t word = source.bits();
-    u = 2.0 * toOpenUnit(word) - 1.0;       // top 53 bits
-    layer = static_cast<int>(word & 0x7F);  // low 7 bits: independent of u
+    u = 2.0 * toOpenUnit(word) - 1.0;                                     // top 53 bits
+    layer = static_cast<int>(word & NormalZiggurat<Layers>::kLayerMask);  // low bits
   }
 }
 }  // namespace detail
@@ -63,9 +122,11 @@ double zigguratNormal(const NormalZiggurat& z, double u, int layer, Source& sour
 ///   RandomStream rng(seed, frame_index, trial);
 ///   for (auto& p : keypoints) p += sigma * Vec3(rng.normal(), rng.normal(), rng.normal());
 class RandomStream {
+  using Ziggurat = detail::NormalZiggurat<128>;
+
  public:
   RandomStream(std::uint64_t seed, std::uint64_t stream, std::uint64_t trial) noexcept
-      : key_{{seed, stream}}, counter_{{trial, 0, 0, 0}}, zig_(&detail::normalZiggurat()) {}
+      : key_{{seed, stream}}, counter_{{trial, 0, 0, 0}}, zig_(&detail::normalZiggurat<128>()) {}
 
   /// 64 random bits.
   std::uint64_t bits() noexcept {
@@ -80,7 +141,7 @@ class RandomStream {
   double normal() noexcept {
     const std::uint64_t word = bits();
     return detail::zigguratNormal(*zig_, 2.0 * detail::toOpenUnit(word) - 1.0,
-                                  static_cast<int>(word & 0x7F), *this);
+                                  static_cast<int>(word & Ziggurat::kLayerMask), *this);
   }
 
   std::uint64_t trial() const noexcept { return counter_.v[0]; }
@@ -98,7 +159,7 @@ class RandomStream {
   r123::Philox4x64::ctr_type counter_;
   r123::Philox4x64::ctr_type block_{};
   int next_ = 4;
-  const detail::NormalZiggurat* zig_;
+  const Ziggurat* zig_;
 };
 
 }  // namespace sepmon::uncertainty

@@ -16,7 +16,7 @@
 namespace sepmon::monitor::pmu {
 namespace {
 
-constexpr double kR = uncertainty::detail::NormalZiggurat::kTailStart;
+constexpr double kR = uncertainty::detail::NormalZiggurat<256>::kTailStart;
 
 TEST(PmuSamplerTest, BatchedDrawsAreBitIdenticalToTheScalarReference) {
   constexpr int kCount = 200;  // not a multiple of the SIMD width or the lane pad
@@ -48,8 +48,8 @@ TEST(PmuSamplerTest, BatchedDrawsAreBitIdenticalToTheScalarReference) {
     }
   }
   EXPECT_EQ(compared, 2L * 12 * 100 * 200 * (1 + 3 + 6 + 7) / 4);
-  // P(|z| > r) = 5.8e-4: ≈ 1180 of the 2.04e6 draws (Poisson SD 34) came from the tail path.
-  EXPECT_GT(tail, 900);
+  // P(|z| > r) = 2.58e-4: ≈ 526 of the 2.04e6 draws (Poisson SD 23) came from the tail path.
+  EXPECT_GT(tail, 400);
 }
 
 TEST(PmuSamplerTest, CountersOfDifferentTrialsAndSlotsAreDistinct) {
@@ -140,7 +140,7 @@ TEST(PmuSamplerTest, BatchedNormalsFollowTheStandardNormalDistribution) {
 
 TEST(PmuSamplerTest, DrawBoundFollowsFromTheZigguratTail) {
   EXPECT_NEAR(normalDrawBound(), kR + 54.0 * std::log(2.0) / kR, 1e-9);
-  EXPECT_NEAR(normalDrawBound(), 14.315, 1e-3);
+  EXPECT_NEAR(normalDrawBound(), 13.897, 1e-3);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -48,12 +49,48 @@ TEST(RandomStreamTest, UniformsLieInTheOpenUnitIntervalWithUniformMoments) {
   EXPECT_NEAR(squares / kM, var, kSigmas * var * std::sqrt(0.8 / kM));
 }
 
+template <int Layers>
+void expectEqualLayerAreas() {
+  // The top layer [0, x_(n−1)] × [f(x_(n−1)), 1] must have the common area v; this holds only
+  // if the constants r and v are consistent (f(x) = exp(−x²/2)). The tables are built from the
+  // bottom up, so an error in r or v accumulates into the top layer.
+  const auto& z = detail::normalZiggurat<Layers>();
+  const double x = z.x[Layers - 1];
+  // r is given to 13–17 digits; the upward recursion amplifies its rounding to ≈ 1e-11.
+  EXPECT_NEAR(x * (1.0 - std::exp(-0.5 * x * x)), detail::NormalZiggurat<Layers>::kLayerArea, 1e-9)
+      << Layers << " layers";
+  // v = r·f(r) + the tail's area ∫_r^∞ f: the base layer.
+  const double r = detail::NormalZiggurat<Layers>::kTailStart;
+  EXPECT_NEAR(r * std::exp(-0.5 * r * r) + std::sqrt(2.0 * M_PI) * normalCdf(-r),
+              detail::NormalZiggurat<Layers>::kLayerArea, 1e-14);
+  for (int i = 0; i <= Layers; ++i) EXPECT_DOUBLE_EQ(z.f[i], std::exp(-0.5 * z.x[i] * z.x[i]));
+}
+
+TEST(RandomStreamTest, ExpNonPositiveIsWithinAFewUlpOfTheLibrary) {
+  // The wedge test compares a uniform height with e^(−x²/2) (−x²/2 ≥ −7.6 in the wedges): an
+  // error of a few ulp moves the accept boundary by ≈ 1e-16 of the wedge's height. The whole
+  // domain is checked on a grid, plus the ends and the points where k changes (t = (k + ½) ln 2).
+  double worst = 0.0;
+  auto check = [&](double t) {
+    const double exact = std::exp(t);
+    worst = std::max(worst, std::fabs(detail::expNonPositive(t) - exact) / exact);
+  };
+  for (int i = 0; i <= 200000; ++i) check(-10.0 * i / 200000.0);
+  for (int i = 0; i <= 20000; ++i) check(-708.0 * i / 20000.0);
+  for (int k = 0; k < 1000; ++k) {
+    const double t = -(k + 0.5) * std::log(2.0);
+    check(std::nextafter(t, 0.0));
+    check(std::nextafter(t, -1.0));
+  }
+  check(0.0);
+  check(-0.0);
+  check(-1e-300);
+  EXPECT_LT(worst, 4.0 * 0x1.0p-52) << "largest relative error " << worst;
+}
+
 TEST(RandomStreamTest, ZigguratLayersHaveEqualArea) {
-  // The top layer [0, x_127] × [f(x_127), 1] must have the common area v; this holds only if
-  // the constants r and v are consistent (f(x) = exp(−x²/2)).
-  const auto& z = detail::normalZiggurat();
-  const double top = z.x[127] * (1.0 - std::exp(-0.5 * z.x[127] * z.x[127]));
-  EXPECT_NEAR(top, detail::NormalZiggurat::kLayerArea, 1e-9);
+  expectEqualLayerAreas<128>();
+  expectEqualLayerAreas<256>();
 }
 
 TEST(RandomStreamTest, NormalsFollowTheStandardNormalDistribution) {
