@@ -1,6 +1,7 @@
 #include "sepmon/perception/cloud_fusion.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,7 @@ void FusedCloud::clear() {
   valid_depth_pixels = 0;
   cropped_points = 0;
   masked_points = 0;
+  skipped_points = 0;
 }
 
 CloudFuser::CloudFuser(const std::vector<Camera>& cameras, FilterConfig config)
@@ -43,6 +45,101 @@ CloudFuser::CloudFuser(const std::vector<Camera>& cameras, FilterConfig config)
   for (std::size_t i = 0; i < cameras_.size(); ++i)
     if (cameras_[i].has_depth) projectors_[i].emplace(cameras_[i]);
   per_camera_.resize(cameras_.size());
+  counts_.resize(cameras_.size());
+  skip_.resize(cameras_.size());
+  skip_built_for_.assign(cameras_.size(), nullptr);
+}
+
+void CloudFuser::setMask(const CellMask* mask) {
+  filter_.setMask(mask);
+  std::fill(skip_built_for_.begin(), skip_built_for_.end(), nullptr);
+}
+
+void CloudFuser::setRaySkip(bool on) { ray_skip_ = on; }
+
+namespace {
+// Raw depths checked on either side of the seed's: 6 cm at the D435's 1 mm, enough for the
+// depth noise around a background surface at the cell's distances.
+constexpr int kSkipReach = 60;
+}  // namespace
+
+void CloudFuser::buildRaySkip(std::size_t i, const cv::Mat& depth) {
+  const DepthProjector& projector = *projectors_[i];
+  const VoxelGrid& grid = *filter_.voxelGrid();
+  const CellMask& mask = *grid.mask();
+  const std::optional<Aabb>& crop = filter_.config().crop_world;
+  const Vec3f lo = crop ? Vec3f(crop->min.cast<float>()) : Vec3f::Constant(-INFINITY);
+  const Vec3f hi = crop ? Vec3f(crop->max.cast<float>()) : Vec3f::Constant(INFINITY);
+  // The test appendWorld and the voxel grid apply, on the same float point.
+  const auto skippable = [&](std::size_t pixel, std::uint16_t raw) {
+    const Vec3f p = projector.worldPoint(pixel, raw);
+    if (!((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all())) return false;
+    std::array<int, 3> cell;
+    return grid.findCell(p, cell) && mask.masked(cell);
+  };
+  const int width = depth.cols;
+  RaySkip& skip = skip_[i];
+  skip.lo.assign(static_cast<std::size_t>(width) * depth.rows, 1);
+  skip.hi.assign(skip.lo.size(), 0);
+  const int min_raw = projector.minRaw(), max_raw = projector.maxRaw();
+  tbb::parallel_for(0, depth.rows, [&](int v) {
+    const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
+    for (int u = 0; u < width; ++u) {
+      const std::uint16_t r0 = row[u];
+      const std::size_t pixel = static_cast<std::size_t>(v) * width + u;
+      if (r0 < min_raw || r0 > max_raw || !std::isfinite(projector.ray(u, v).x())) continue;
+      // The seed's own cell may be one the mask leaves (it straddles the background's band):
+      // then the nearest skippable depth within a quarter of the reach seeds the run.
+      int seed = -1;
+      for (int d = 0; d <= kSkipReach / 4 && seed < 0; ++d) {
+        if (r0 - d >= min_raw && skippable(pixel, static_cast<std::uint16_t>(r0 - d)))
+          seed = r0 - d;
+        else if (d > 0 && r0 + d <= max_raw && skippable(pixel, static_cast<std::uint16_t>(r0 + d)))
+          seed = r0 + d;
+      }
+      if (seed < 0) continue;
+      int a = seed, b = seed;
+      while (a - 1 >= min_raw && r0 - (a - 1) <= kSkipReach &&
+             skippable(pixel, static_cast<std::uint16_t>(a - 1)))
+        --a;
+      while (b + 1 <= max_raw && (b + 1) - r0 <= kSkipReach &&
+             skippable(pixel, static_cast<std::uint16_t>(b + 1)))
+        ++b;
+      skip.lo[pixel] = static_cast<std::uint16_t>(a);
+      skip.hi[pixel] = static_cast<std::uint16_t>(b);
+    }
+  });
+  skip_built_for_[i] = &mask;
+}
+
+void CloudFuser::keepRays(std::size_t i) {
+  RaySkip& skip = skip_[i];
+  // A point off its ray by float rounding (≈ 1e-6 m) stays outside the box widened by 1 cm.
+  const std::optional<Aabb> keep = filter_.voxelGrid()->mask()->keptWorldBox(0.01);
+  skip.none = false;
+  skip.all_rays = !keep;
+  if (!keep) return;
+  const Isometry3 T_camera_world = cameras_[i].T_world_camera.inverse();
+  double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner((c & 1) ? keep->max.x() : keep->min.x(),
+                      (c & 2) ? keep->max.y() : keep->min.y(),
+                      (c & 4) ? keep->max.z() : keep->min.z());
+    const Vec3 q = T_camera_world * corner;
+    if (!(q.z() > 1e-3)) {  // the box reaches behind the camera: no rectangle bounds its rays
+      skip.none = true;
+      return;
+    }
+    // The box is convex and in front of the camera: its rays' (x/z, y/z) lie in the hull of
+    // the corners' images.
+    x_min = std::min(x_min, q.x() / q.z()), x_max = std::max(x_max, q.x() / q.z());
+    y_min = std::min(y_min, q.y() / q.z()), y_max = std::max(y_max, q.y() / q.z());
+  }
+  // Rounded outwards to float.
+  skip.keep_x_min = std::nextafter(static_cast<float>(x_min), -INFINITY);
+  skip.keep_x_max = std::nextafter(static_cast<float>(x_max), INFINITY);
+  skip.keep_y_min = std::nextafter(static_cast<float>(y_min), -INFINITY);
+  skip.keep_y_max = std::nextafter(static_cast<float>(y_max), INFINITY);
 }
 
 const DepthProjector* CloudFuser::projector(std::size_t i) const {
@@ -66,21 +163,31 @@ void CloudFuser::fuse(const std::vector<cv::Mat>& depth, FusedCloud& out) {
       projectors_[i]->validate(depth[i]);
   }
   const Aabb* crop = filter_.config().crop_world ? &*filter_.config().crop_world : nullptr;
-  std::vector<std::size_t>& valid = valid_pixels_;
-  valid.assign(cameras_.size(), 0);
+  const bool skipping = ray_skip_ && filter_.voxelGrid() && filter_.voxelGrid()->mask() &&
+                        filter_.voxelGrid()->mask()->leaf > 0.0;
   tbb::parallel_for(std::size_t{0}, cameras_.size(), [&](std::size_t i) {
     per_camera_[i].clear();
+    counts_[i] = {};
     if (out.status[i] != CameraFrameStatus::kOk) return;
-    valid[i] =
-        projectors_[i]->appendWorld(depth[i], static_cast<std::uint8_t>(i), crop, per_camera_[i]);
+    const RaySkip* skip = nullptr;
+    if (skipping) {
+      if (skip_built_for_[i] != filter_.voxelGrid()->mask()) buildRaySkip(i, depth[i]);
+      keepRays(i);
+      skip = &skip_[i];
+    }
+    counts_[i] = projectors_[i]->appendWorld(depth[i], static_cast<std::uint8_t>(i), crop, skip,
+                                             per_camera_[i]);
   });
+  std::size_t skipped = 0;
   for (std::size_t i = 0; i < cameras_.size(); ++i) {
-    out.valid_depth_pixels += valid[i];
-    out.cropped_points += per_camera_[i].size();
+    out.valid_depth_pixels += counts_[i].valid;
+    out.cropped_points += counts_[i].cropped;
+    skipped += counts_[i].skipped;
   }
   if (filter_.config().voxel_size > 0.0) {
     filter_.downsample(per_camera_, out.cloud);
-    out.masked_points = filter_.maskedPoints();
+    out.masked_points = filter_.maskedPoints() + skipped;
+    out.skipped_points = skipped;
     return;
   }
   out.cloud.resize(out.cropped_points);

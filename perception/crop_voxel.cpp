@@ -73,6 +73,17 @@ void CellMask::keepBox(const Aabb& box) {
   }
 }
 
+std::optional<Aabb> CellMask::keptWorldBox(double pad) const {
+  for (int a = 0; a < 3; ++a)
+    if (keep_lo[a] > keep_hi[a]) return std::nullopt;
+  Aabb box;
+  for (int a = 0; a < 3; ++a) {
+    box.min[a] = keep_lo[a] * leaf - pad;
+    box.max[a] = (keep_hi[a] + 1.0) * leaf + pad;
+  }
+  return box;
+}
+
 std::size_t CellMask::count() const {
   std::size_t n = 0;
   for (std::uint64_t w : bits) n += static_cast<std::size_t>(__builtin_popcountll(w));
@@ -238,6 +249,14 @@ std::uint32_t VoxelGrid::voxelId(const std::int64_t index[3], std::uint64_t key)
   return id;
 }
 
+std::array<int, 3> VoxelGrid::cellOf(const Vec3f& p) const {
+  std::array<int, 3> cell;
+  if (!findCell(p, cell))
+    throw std::invalid_argument("VoxelGrid: point beyond 2^20 voxels of the origin (leaf " +
+                                std::to_string(leaf_size_) + " m)");
+  return cell;
+}
+
 void VoxelGrid::accumulate(const PointCloud& in) {
   // Consecutive points (image order) mostly fall in one voxel: sum such a run in registers
   // and add it to the voxel when the run ends.
@@ -254,27 +273,27 @@ void VoxelGrid::accumulate(const PointCloud& in) {
     v.count += run_count;
     vote(v, run_camera, run_count);
   };
+  const auto endRun = [&] {
+    flush();
+    run_count = 0;
+    run_key = kEmpty;
+  };
   for (std::size_t i = 0; i < in.size(); ++i) {
     const Vec3f& p = in.xyz[i];
-    if (!PointCloud::isValid(p)) continue;
-    std::int64_t index[3];
-    for (int a = 0; a < 3; ++a) {
-      index[a] = static_cast<std::int64_t>(std::floor(p[a] * inverse_leaf_)) + kAxisOffset;
-      if (index[a] < 0 || index[a] >= 2 * kAxisOffset)
-        throw std::invalid_argument("VoxelGrid: point beyond 2^20 voxels of the origin (leaf " +
-                                    std::to_string(leaf_size_) + " m)");
+    if (!PointCloud::isValid(p)) {
+      if (in.camera[i] == kMaskedMarker) endRun();  // masked points were here
+      continue;
     }
-    if (mask_ != nullptr && mask_->drops({static_cast<int>(index[0] - kAxisOffset),
-                                          static_cast<int>(index[1] - kAxisOffset),
-                                          static_cast<int>(index[2] - kAxisOffset)})) {
+    const std::array<int, 3> cell = cellOf(p);
+    if (mask_ != nullptr && mask_->drops(cell)) {
       // Close the run: a kept voxel's points on either side of a masked one are summed as
       // two runs, as without the mask (float sums are not associative).
-      flush();
-      run_count = 0;
-      run_key = kEmpty;
+      endRun();
       ++masked_;
       continue;
     }
+    const std::int64_t index[3] = {cell[0] + kAxisOffset, cell[1] + kAxisOffset,
+                                   cell[2] + kAxisOffset};
     const std::uint64_t key = (static_cast<std::uint64_t>(index[0]) << (2 * kAxisBits)) |
                               (static_cast<std::uint64_t>(index[1]) << kAxisBits) |
                               static_cast<std::uint64_t>(index[2]);

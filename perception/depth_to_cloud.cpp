@@ -73,6 +73,9 @@ DepthProjector::DepthProjector(const Camera& camera) : camera_(camera) {
       rays_[static_cast<std::size_t>(v) * k.width + u] = ray.cast<float>();
     }
   }
+  scale_ = static_cast<float>(camera_.depth_scale);
+  R_ = camera_.T_world_camera.linear().cast<float>();
+  t_ = camera_.T_world_camera.translation().cast<float>();
   // Valid raw range: exactly the raw values whose depth raw * depth_scale lies in
   // [min_range, max_range] (and never 0, the "no data" value).
   const double scale = camera_.depth_scale;
@@ -136,40 +139,63 @@ void DepthProjector::toCameraCloud(const cv::Mat& depth, std::uint8_t camera_ind
 
 std::size_t DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t camera_index,
                                         const Aabb* crop_world, PointCloud& out) const {
+  return appendWorld(depth, camera_index, crop_world, nullptr, out).valid;
+}
+
+AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t camera_index,
+                                         const Aabb* crop_world, const RaySkip* skip,
+                                         PointCloud& out) const {
   validate(depth);
   if (out.isOrganised())
     throw std::invalid_argument("DepthProjector::appendWorld: output cloud is organised");
   const Intrinsics& k = camera_.intrinsics;
-  const float scale = static_cast<float>(camera_.depth_scale);
-  const Eigen::Matrix3f R = camera_.T_world_camera.linear().cast<float>();
-  const Vec3f t = camera_.T_world_camera.translation().cast<float>();
   const Aabb everything{Vec3::Constant(-std::numeric_limits<double>::infinity()),
                         Vec3::Constant(std::numeric_limits<double>::infinity())};
   const Aabb& box = crop_world ? *crop_world : everything;
   const Vec3f lo = box.min.cast<float>(), hi = box.max.cast<float>();
+  const std::size_t pixels = static_cast<std::size_t>(k.width) * k.height;
+  const bool skipping = skip != nullptr && !skip->none && skip->lo.size() == pixels;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
 
   std::size_t n = out.size();
-  out.resize(n + static_cast<std::size_t>(k.width) * k.height);
+  out.resize(n + pixels);
   Vec3f* xyz = out.xyz.data();
   std::uint8_t* cam = out.camera.data();
-  std::size_t valid = 0;
+  AppendCounts counts;
+  bool marked = false;  // the last output is a marker (one stands for a run of skipped pixels)
   for (int v = 0; v < k.height; ++v) {
     const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
-    const Eigen::Vector2f* rays = &rays_[static_cast<std::size_t>(v) * k.width];
+    const std::size_t row0 = static_cast<std::size_t>(v) * k.width;
     for (int u = 0; u < k.width; ++u) {
       const std::uint16_t raw = row[u];
-      if (raw < min_raw_ || raw > max_raw_ || !std::isfinite(rays[u].x())) continue;
-      ++valid;
-      const float z = raw * scale;
-      const Vec3f p = R * Vec3f(rays[u].x() * z, rays[u].y() * z, z) + t;
+      const std::size_t pixel = row0 + static_cast<std::size_t>(u);
+      const Eigen::Vector2f& ray = rays_[pixel];
+      if (raw < min_raw_ || raw > max_raw_ || !std::isfinite(ray.x())) continue;
+      ++counts.valid;
+      if (skipping && raw >= skip->lo[pixel] && raw <= skip->hi[pixel] &&
+          (skip->all_rays || ray.x() < skip->keep_x_min || ray.x() > skip->keep_x_max ||
+           ray.y() < skip->keep_y_min || ray.y() > skip->keep_y_max)) {
+        ++counts.cropped;
+        ++counts.skipped;
+        if (!marked) {
+          xyz[n] = Vec3f(nan, nan, nan);
+          cam[n] = kMaskedMarker;
+          ++n;
+          marked = true;
+        }
+        continue;
+      }
+      const Vec3f p = worldPoint(pixel, raw);
       if (!((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all())) continue;
+      ++counts.cropped;
       xyz[n] = p;
       cam[n] = camera_index;
       ++n;
+      marked = false;
     }
   }
   out.resize(n);
-  return valid;
+  return counts;
 }
 
 }  // namespace sepmon::perception

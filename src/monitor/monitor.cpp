@@ -49,6 +49,7 @@ struct Monitor::Impl {
         exact(model, geometry::RobotGeometry::kCollision),
         envelope(model, geometry::RobotGeometry::kCapsules) {
     config.safety.validate();
+    fuser.setRaySkip(config.skip_masked_rays);
     useBackgroundCells(nullptr);  // a loaded map: build the mask now, not in the first frame
     sigma_q = VecX::Constant(model.nq(), rig.robot.joint_sigma);
     previous_camera_t.assign(rig.cameras.size(), std::numeric_limits<double>::quiet_NaN());

@@ -69,6 +69,7 @@ void readPerception(const YamlMap& m, MonitorConfig& c) {
       static_cast<int>(m.integer("background_frames", c.background.learning_frames, 1, 100000));
   c.background_map = m.string("background_map", c.background_map);
   c.mask_background_cells = m.boolean("mask_background_cells", c.mask_background_cells);
+  c.skip_masked_rays = m.boolean("skip_masked_rays", c.skip_masked_rays);
   c.clusters.tolerance = m.number("cluster_tolerance", c.clusters.tolerance, 0.001, 1.0);
   c.clusters.min_points = static_cast<std::size_t>(
       m.integer("min_cluster_points", static_cast<long>(c.clusters.min_points), 1, 10000000));

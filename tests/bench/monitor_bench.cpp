@@ -135,6 +135,8 @@ void replayFrame(const Replay& r, long k, monitor::FrameInput& out) {
 void BM_MonitorFrame(benchmark::State& state) {
   const int scenario = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
+  // fast: 0 = every point voxelised, per-link summaries from all M (the old path); 1 = the
+  // monitor's defaults; 2 = the defaults without the ray skip (the mask applied in the grid).
   const bool fast = state.range(2) != 0;
   Replay* r = nullptr;
   try {
@@ -146,6 +148,7 @@ void BM_MonitorFrame(benchmark::State& state) {
   tbb::task_arena arena(threads);
   monitor::MonitorConfig c = config();
   if (!fast) c.mask_background_cells = false, c.pmu.link_trials = 0;
+  if (state.range(2) == 2) c.skip_masked_rays = false;
   monitor::Monitor mon(r->recording->rig(), *r->model, c);
   monitor::FrameInput frame;
   monitor::FrameRecord record;
@@ -173,7 +176,7 @@ void BM_MonitorFrame(benchmark::State& state) {
   const double n = static_cast<double>(state.iterations());
   state.counters["scenario"] = scenario;
   state.counters["threads"] = threads;
-  state.counters["fast"] = fast;
+  state.counters["fast"] = static_cast<double>(state.range(2));
   state.counters["perception_ms"] = sum.perception / n;
   state.counters["keypoints_ms"] = sum.keypoints / n;
   state.counters["pmu_ms"] = sum.pmu / n;
@@ -185,7 +188,7 @@ void BM_MonitorFrame(benchmark::State& state) {
 
 BENCHMARK(BM_MonitorFrame)
     ->ArgNames({"scenario", "threads", "fast"})
-    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1, 2}})
     ->Iterations(90)  // one pass over the replay window
     ->UseRealTime()
     ->MeasureProcessCPUTime()

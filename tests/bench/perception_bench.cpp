@@ -31,6 +31,7 @@ struct Inputs {
   std::unique_ptr<sim::Simulator> sim;
   std::vector<Camera> cameras;
   std::vector<cv::Mat> depth;
+  std::vector<cv::Mat> seed_depth;  // the first frame after learning: seeds the ray skip
   std::unique_ptr<geometry::RobotState> state;
   std::unique_ptr<BackgroundModel> background;
   PointCloud cropped, fused, self_filtered, foreground;
@@ -60,6 +61,8 @@ struct Inputs {
     }
     // The measured frame.
     sim = std::make_unique<sim::Simulator>(scenario);
+    sim->step(kLearningFrames);
+    for (const cv::Mat& d : sim->frame().depth) seed_depth.push_back(d.clone());
     sim->step(kFrame);
     depth = sim->frame().depth;
     state = std::make_unique<geometry::RobotState>(sim->robot());
@@ -103,22 +106,48 @@ void BM_DepthToCloudCrop(benchmark::State& st) {
 // Leaf sizes in mm as the benchmark argument.
 double leafOf(const benchmark::State& st) { return 1e-3 * static_cast<double>(st.range(0)); }
 
-// The 6 ms budget stage. Arguments: leaf (mm), mask (1: the cells the background removes
-// anyway are skipped, as the monitor does once its background is ready).
+// The mask of the monitor once its background is ready. mask: 0 none; 1 the grid skips the
+// cells the background removes anyway; 2 also the ray skip, its intervals seeded (as in the
+// monitor) by the first frame after learning, 84 frames (2.8 s) before the measured one.
+void setUpMask(int mode, Inputs& in, double leaf, CellMask& mask, CloudFuser& fuser) {
+  if (mode == 0) return;
+  in.background->backgroundCells(leaf, mask);
+  fuser.setMask(&mask);
+  fuser.setRaySkip(mode == 2);
+  FusedCloud seed;
+  if (mode == 2) fuser.fuse(in.seed_depth, seed);
+}
+
+// The 6 ms budget stage. Arguments: leaf (mm), mask (above).
 void BM_FusedFilteredCloud(benchmark::State& st) {
   Inputs& in = inputs();
   CloudFuser fuser(in.cameras, FilterConfig{kCell, leafOf(st)});
   CellMask mask;
-  if (st.range(1) != 0) {
-    in.background->backgroundCells(leafOf(st), mask);
-    fuser.setMask(&mask);
-  }
+  setUpMask(static_cast<int>(st.range(1)), in, leafOf(st), mask, fuser);
   FusedCloud out;
   for (auto _ : st) {
     fuser.fuse(in.depth, out);
     benchmark::DoNotOptimize(out.cloud.xyz.data());
   }
   report(st, out.valid_depth_pixels, out.cloud.size());
+  st.counters["masked_points"] = static_cast<double>(out.masked_points);
+  st.counters["skipped_points"] = static_cast<double>(out.skipped_points);
+}
+
+// The ray skip's one-off set-up: the intervals of every pixel, checked raw depth by raw depth
+// (on the first frame fused with the mask), with that frame's fusion.
+void BM_RaySkipBuild(benchmark::State& st) {
+  Inputs& in = inputs();
+  CellMask mask;
+  in.background->backgroundCells(kVoxel, mask);
+  FusedCloud out;
+  for (auto _ : st) {
+    CloudFuser fuser(in.cameras, FilterConfig{kCell, kVoxel});
+    fuser.setMask(&mask);
+    fuser.fuse(in.seed_depth, out);
+    benchmark::DoNotOptimize(out.cloud.xyz.data());
+  }
+  st.counters["skipped_points"] = static_cast<double>(out.skipped_points);
 }
 
 void BM_VoxelGridSepmon(benchmark::State& st) {
@@ -228,10 +257,7 @@ void BM_PerceptionFrame(benchmark::State& st) {
   Inputs& in = inputs();
   CloudFuser fuser(in.cameras, FilterConfig{kCell, kVoxel});
   CellMask mask;
-  if (st.range(0) != 0) {
-    in.background->backgroundCells(kVoxel, mask);
-    fuser.setMask(&mask);
-  }
+  setUpMask(static_cast<int>(st.range(0)), in, kVoxel, mask, fuser);
   RobotSelfFilter filter(in.sim->robot());
   HumanClusterer clusterer;
   CloudDistance distance(in.sim->robot());
@@ -250,6 +276,7 @@ void BM_PerceptionFrame(benchmark::State& st) {
   }
   report(st, fused.valid_depth_pixels, clusters.human.size());
   st.counters["masked_points"] = static_cast<double>(fused.masked_points);
+  st.counters["skipped_points"] = static_cast<double>(fused.skipped_points);
 }
 
 #define SEPMON_PERCEPTION_BENCH(fn)   \
@@ -262,7 +289,8 @@ void BM_PerceptionFrame(benchmark::State& st) {
 SEPMON_PERCEPTION_BENCH(BM_DepthToCloudCrop);
 SEPMON_PERCEPTION_BENCH(BM_FusedFilteredCloud)
     ->ArgNames({"leaf", "mask"})
-    ->ArgsProduct({{20, 30, 50}, {0, 1}});
+    ->ArgsProduct({{20, 30, 50}, {0, 1, 2}});
+SEPMON_PERCEPTION_BENCH(BM_RaySkipBuild);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridSepmon)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridPcl)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_BackgroundCells);
@@ -273,7 +301,7 @@ SEPMON_PERCEPTION_BENCH(BM_Clustering)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_ClusteringPcl)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistance);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistanceOcclusion);
-SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame)->ArgName("mask")->Arg(0)->Arg(1);
+SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame)->ArgName("mask")->Arg(0)->Arg(1)->Arg(2);
 
 }  // namespace
 }  // namespace sepmon::perception

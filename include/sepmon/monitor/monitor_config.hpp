@@ -56,6 +56,9 @@ struct MonitorConfig {
   /// The voxel grid skips the cells the background removes anyway (same foreground, faster;
   /// false = grid every point, the baseline of the benchmarks).
   bool mask_background_cells = true;
+  /// With the mask, depth pixels verified to land in its cells are not even projected (same
+  /// cloud, faster: perception::CloudFuser::setRaySkip).
+  bool skip_masked_rays = true;
 };
 
 /// Defaults for a monitor run (no file).

@@ -26,6 +26,7 @@ struct FusedCloud {
   std::size_t valid_depth_pixels = 0;     // over all cameras, before crop and voxel grid
   std::size_t cropped_points = 0;         // after the crop box, before the voxel grid
   std::size_t masked_points = 0;          // of those, left out by the voxel grid's mask
+  std::size_t skipped_points = 0;         // of those, never projected (the ray skip)
   /// True when every depth camera delivered its image; false = the frame is invalid evidence.
   bool complete() const;
   void clear();
@@ -49,15 +50,29 @@ class CloudFuser {
   /// sepmon::InputError naming the camera on a wrong image type or size. The cameras are
   /// projected in parallel (TBB); the result does not depend on the thread count.
   void fuse(const std::vector<cv::Mat>& depth, FusedCloud& out);
-  /// Points in the mask's cells are left out of the voxel grid (CloudFilter::setMask).
-  void setMask(const CellMask* mask) { filter_.setMask(mask); }
+  /// Points in the mask's cells are left out of the voxel grid (CloudFilter::setMask). Call it
+  /// again after changing the mask's cells (its keep box may change between frames).
+  void setMask(const CellMask* mask);
+  /// With a mask, skip before projecting them the pixels whose depth is known to put them in
+  /// masked cells outside the keep box (default on). Per pixel the raw depths around the
+  /// depth of the first frame fused with the mask are checked one by one, with the same float
+  /// computation as the projection, the crop box and the voxel grid use; a pixel is skipped
+  /// when its depth lies in that verified interval and its ray misses the keep box (widened
+  /// by 1 cm). The fused cloud is the same as without the skip, point for point.
+  void setRaySkip(bool on);
 
  private:
   std::vector<Camera> cameras_;
   std::vector<std::optional<DepthProjector>> projectors_;
   CloudFilter filter_;
+  void buildRaySkip(std::size_t i, const cv::Mat& depth);
+  void keepRays(std::size_t i);
+
   std::vector<PointCloud> per_camera_;  // workspace, world frame, cropped
-  std::vector<std::size_t> valid_pixels_;
+  std::vector<AppendCounts> counts_;
+  bool ray_skip_ = true;
+  std::vector<RaySkip> skip_;                    // per camera
+  std::vector<const CellMask*> skip_built_for_;  // the mask camera i's intervals are for
 };
 
 }  // namespace sepmon::perception

@@ -1,6 +1,7 @@
 #pragma once
 // Crop box and voxel-grid down-sampling of point clouds.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -38,10 +39,16 @@ struct CellMask {
       if (cell[a] < lo[a] || cell[a] >= lo[a] + dims[a]) return false;
       kept = kept && cell[a] >= keep_lo[a] && cell[a] <= keep_hi[a];
     }
-    if (kept) return false;
-    const std::size_t c = index(cell);
-    return (bits[c >> 6] >> (c & 63)) & 1u;
+    return !kept && bit(cell);
   }
+  /// True when the cell is masked, whatever the keep box.
+  bool masked(const std::array<int, 3>& cell) const {
+    for (int a = 0; a < 3; ++a)
+      if (cell[a] < lo[a] || cell[a] >= lo[a] + dims[a]) return false;
+    return bit(cell);
+  }
+  /// The keep box's cells as a world box (m), widened by `pad`; nullopt when nothing is kept.
+  std::optional<Aabb> keptWorldBox(double pad) const;
   std::size_t index(const std::array<int, 3>& cell) const {
     return (static_cast<std::size_t>(cell[2] - lo[2]) * static_cast<std::size_t>(dims[1]) +
             static_cast<std::size_t>(cell[1] - lo[1])) *
@@ -50,6 +57,12 @@ struct CellMask {
   }
   /// Masked cells (before the keep box).
   std::size_t count() const;
+
+ private:
+  bool bit(const std::array<int, 3>& cell) const {
+    const std::size_t c = index(cell);
+    return (bits[c >> 6] >> (c & 63)) & 1u;
+  }
 };
 
 /// Voxel-grid down-sampling: one output point per occupied voxel, the centroid of its points.
@@ -77,6 +90,20 @@ class VoxelGrid {
   void setMask(const CellMask* mask);
   /// Points skipped by the mask in the last filter().
   std::size_t maskedPoints() const;
+  const CellMask* mask() const { return mask_; }
+  /// The cell of p, floor(p · (1 / leaf)) per axis in float: the cell the grid puts p in.
+  /// Throws std::invalid_argument beyond ±2^20 cells of the origin.
+  std::array<int, 3> cellOf(const Vec3f& p) const;
+  /// The same without throwing: false beyond ±2^20 cells (or for a non-finite p).
+  bool findCell(const Vec3f& p, std::array<int, 3>& cell) const {
+    constexpr float kLimit = 1 << 20;
+    for (int a = 0; a < 3; ++a) {
+      const float f = std::floor(p[a] * inverse_leaf_);
+      if (!(f >= -kLimit && f < kLimit)) return false;
+      cell[a] = static_cast<int>(f);
+    }
+    return true;
+  }
 
  private:
   void accumulate(const PointCloud& in);
@@ -141,6 +168,8 @@ class CloudFilter {
   void setMask(const CellMask* mask);
   /// Points the mask dropped in the last down-sampling.
   std::size_t maskedPoints() const { return voxel_ ? voxel_->maskedPoints() : 0; }
+  /// The voxel grid; nullptr when voxel_size == 0.
+  const VoxelGrid* voxelGrid() const { return voxel_ ? &*voxel_ : nullptr; }
 
  private:
   FilterConfig config_;

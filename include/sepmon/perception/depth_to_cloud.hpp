@@ -16,6 +16,25 @@ namespace sepmon::perception {
 /// ranges are unusable.
 void validateCamera(const Camera& camera);
 
+/// Pixels whose points are known, before projecting them, to fall in masked voxel cells
+/// (CloudFuser's ray skip): per pixel a raw depth interval [lo, hi] (lo > hi: none), and a
+/// rectangle in ray space (x/z, y/z) inside which no pixel is skipped (the rays that can reach
+/// the mask's keep box). A skipped pixel leaves one VoxelGrid::kMaskedMarker point in the
+/// output in place of its run of masked points.
+struct RaySkip {
+  std::vector<std::uint16_t> lo, hi;  // row-major, width * height; empty = no skipping
+  bool all_rays = false;              // skip wherever the interval allows (nothing kept)
+  bool none = true;                   // skip nowhere this frame
+  float keep_x_min = 0.0f, keep_x_max = 0.0f, keep_y_min = 0.0f, keep_y_max = 0.0f;
+};
+
+/// What appendWorld did with one image.
+struct AppendCounts {
+  std::size_t valid = 0;    // valid depth pixels (before the crop)
+  std::size_t cropped = 0;  // of those inside the crop box (appended or skipped)
+  std::size_t skipped = 0;  // of those skipped by the RaySkip (inside masked cells)
+};
+
 class DepthProjector {
  public:
   /// Validates the camera and builds the ray table (one normalised ray per pixel, the
@@ -43,12 +62,32 @@ class DepthProjector {
   /// (before the crop).
   std::size_t appendWorld(const cv::Mat& depth, std::uint8_t camera_index, const Aabb* crop_world,
                           PointCloud& out) const;
+  /// The same, leaving out the pixels `skip` marks (see RaySkip), with the counts.
+  AppendCounts appendWorld(const cv::Mat& depth, std::uint8_t camera_index, const Aabb* crop_world,
+                           const RaySkip* skip, PointCloud& out) const;
+
+  /// Valid raw depth range.
+  std::uint16_t minRaw() const { return min_raw_; }
+  std::uint16_t maxRaw() const { return max_raw_; }
+  /// The world point of pixel `pixel` (row-major index) at raw depth `raw`, computed exactly as
+  /// appendWorld computes it (float, fixed operation order).
+  Vec3f worldPoint(std::size_t pixel, std::uint16_t raw) const {
+    const Eigen::Vector2f& r = rays_[pixel];
+    const float z = static_cast<float>(raw) * scale_;
+    const float x = r.x() * z, y = r.y() * z;
+    return {R_(0, 0) * x + R_(0, 1) * y + R_(0, 2) * z + t_.x(),
+            R_(1, 0) * x + R_(1, 1) * y + R_(1, 2) * z + t_.y(),
+            R_(2, 0) * x + R_(2, 1) * y + R_(2, 2) * z + t_.z()};
+  }
 
  private:
   Camera camera_;
   std::vector<Eigen::Vector2f> rays_;  // row-major, width * height
   std::uint16_t min_raw_ = 1;          // valid raw depth range [min_raw_, max_raw_]
   std::uint16_t max_raw_ = 65535;
+  float scale_ = 0.0f;  // depth_scale in float
+  Eigen::Matrix3f R_;   // T_world_camera in float
+  Vec3f t_;
 };
 
 }  // namespace sepmon::perception

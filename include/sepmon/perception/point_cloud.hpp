@@ -14,6 +14,10 @@ using Vec3f = Eigen::Vector3f;
 
 /// Camera index of a point whose source camera is unknown (e.g. a fused PCD file).
 inline constexpr std::uint8_t kNoCamera = 255;
+/// Camera tag of a marker point (coordinates NaN) standing for points left out upstream because
+/// they lie in a voxel grid's masked cells (CloudFuser's ray skip): VoxelGrid ends its current
+/// run of points there, as such a point would, and otherwise ignores it.
+inline constexpr std::uint8_t kMaskedMarker = 254;
 
 /// A point cloud in the frame its owner names (world for fused clouds).
 /// Unorganised (width == height == 0): every point is finite.

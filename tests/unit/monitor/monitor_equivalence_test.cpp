@@ -102,6 +102,14 @@ TEST_F(MonitorEquivalenceTest, RecordsAreTheSameWithAndWithoutTheBackgroundMask)
   expectSame(run(with, 2), run(without, 2));
 }
 
+TEST_F(MonitorEquivalenceTest, RecordsAreTheSameWithAndWithoutTheRaySkip) {
+  MonitorConfig with = config();
+  ASSERT_TRUE(with.skip_masked_rays);  // the default
+  MonitorConfig without = with;
+  without.skip_masked_rays = false;
+  expectSame(run(with, 2), run(without, 2));
+}
+
 TEST_F(MonitorEquivalenceTest, RecordsAreTheSameOnOneThreadAndOnTwo) {
   expectSame(run(config(), 1), run(config(), 2));
 }

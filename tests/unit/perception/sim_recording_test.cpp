@@ -265,18 +265,25 @@ TEST_F(SimulatedPerceptionTest, CloudDistanceIsWithinThreeCentimetresOrSmaller) 
 
 // The background mask of the voxel grid is an exact shortcut: with it the foreground is the
 // same, point for point and in order, while the grid skips most of the static cell.
+// The mask drops points the background removes anyway, so the foreground must be the same.
+// The ray skip (on by default with a mask) leaves out, before projecting them, pixels whose
+// depth is verified to put them in masked cells, and a marker ends the voxel run as they
+// would: so the masked cloud must be the same with and without it, point for point.
 TEST_F(SimulatedPerceptionTest, TheBackgroundMaskLeavesTheForegroundUnchanged) {
   sim::Simulator& sim = *simulator_;
   const std::vector<Camera> cams = cameras(*scenario_);
   CloudFuser plain(cams, FilterConfig{std::nullopt, 0.02});
   CloudFuser masked(cams, FilterConfig{std::nullopt, 0.02});
+  CloudFuser unskipped(cams, FilterConfig{std::nullopt, 0.02});
   CellMask mask;
   background_->backgroundCells(0.02, mask);
   ASSERT_GT(mask.count(), 0u);
   masked.setMask(&mask);
+  unskipped.setMask(&mask);
+  unskipped.setRaySkip(false);
   RobotSelfFilter filter(sim.robot());
   geometry::RobotState state(sim.robot());
-  FusedCloud a, b;
+  FusedCloud a, b, c;
   PointCloud fg_a, fg_b;
   std::mt19937 rng(29);
   for (long frame : kFrames) {
@@ -291,7 +298,20 @@ TEST_F(SimulatedPerceptionTest, TheBackgroundMaskLeavesTheForegroundUnchanged) {
         mask.keepNone();
       plain.fuse(sim.frame().depth, a);
       masked.fuse(sim.frame().depth, b);
+      unskipped.fuse(sim.frame().depth, c);
       EXPECT_EQ(a.masked_points, 0u);
+      EXPECT_EQ(c.skipped_points, 0u);
+      EXPECT_EQ(b.cropped_points, c.cropped_points);
+      EXPECT_EQ(b.masked_points, c.masked_points);
+      // Most masked points are background surfaces seen in every frame: skipped unprojected.
+      EXPECT_GT(b.skipped_points, b.masked_points / 2) << frame;
+      record(frame, with != nullptr ? "skipped_fraction_body" : "skipped_fraction",
+             static_cast<double>(b.skipped_points) / static_cast<double>(b.masked_points));
+      ASSERT_EQ(b.cloud.size(), c.cloud.size()) << frame;
+      for (std::size_t i = 0; i < b.cloud.size(); ++i) {
+        ASSERT_EQ(b.cloud.xyz[i], c.cloud.xyz[i]) << frame << " point " << i;
+        ASSERT_EQ(b.cloud.camera[i], c.cloud.camera[i]) << frame << " point " << i;
+      }
       // Most of the cell's points never reach the grid (the floor, the walls, the table).
       EXPECT_GT(b.masked_points, b.cropped_points / 2) << frame;
       EXPECT_LT(b.cloud.size(), a.cloud.size()) << frame;
