@@ -93,6 +93,7 @@ nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
                         {"u", u.u_m},
                         {"u_rel", u.u_rel},
                         {"u_type_a", u.u_type_a_m},
+                        {"u_excess", u.u_excess_m},
                         {"reliable", u.reliable},
                         {"jump", u.jump}};
     if (h.valid[static_cast<std::size_t>(seg.a)] && h.valid[static_cast<std::size_t>(seg.b)])

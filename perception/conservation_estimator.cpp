@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -13,6 +14,9 @@ namespace {
 
 constexpr double kMadToSigma = 1.482602218505602;  // 1 / Phi^-1(3/4)
 constexpr double kMinScale_m = 1e-4;               // MAD floor: noise-free data
+// Floor of a length's variance (a zero covariance and no excess: noise-free data).
+constexpr double kMinTypeA_m2 = 1e-12;
+constexpr double kMedianAbsNormal = 0.6744897501960817;  // median of |z|, z ~ N(0, 1)
 
 // Mean of |X| for X ~ N(m, s² I3) with |m| = a (noncentral chi, 3 degrees of freedom).
 double meanLength3d(double a, double s) {
@@ -102,6 +106,44 @@ struct ConservationEstimator::PairState {
   }
   double windowTypeA() const {
     return size > 0 ? std::max(0.0, sum_type_a / static_cast<double>(size)) : 0.0;
+  }
+  // The window's length variance beyond each sample's own Type A: τ² of the model
+  // L_i = L + e_i + b_i, var e_i = type_a_i (known per frame), var b_i = τ², solved so that
+  // the normalised deviations |L_i − median L| / sqrt(type_a_i + τ²) have the median of a
+  // standard normal's |z|, 0.6745 (a robust form of the moment equation
+  // mean (L_i − L̄)² / (type_a_i + τ²) = 1; bisection, the left side falls with τ). The
+  // lengths' errors have a heavy tail (a wrong depth now and then): a variance would let a
+  // few such frames set the extra error of all the others, which a median does not.
+  // `absdev`, `scale2`, `z`: reused storage.
+  double windowExcess(std::vector<double>& absdev, std::vector<double>& scale2,
+                      std::vector<double>& z) const {
+    if (size < 2) return 0.0;
+    absdev.clear();
+    for (std::size_t i = 0; i < size; ++i) absdev.push_back(ring[i].length);
+    const double centre_now = median(absdev);
+    absdev.clear();
+    scale2.clear();
+    for (std::size_t i = 0; i < size; ++i) {
+      absdev.push_back(std::abs(ring[i].length - centre_now));
+      scale2.push_back(std::max(0.0, ring[i].type_a));
+    }
+    auto medianZ = [&](double tau2, std::vector<double>& z) {
+      z.clear();
+      for (std::size_t i = 0; i < size; ++i)
+        z.push_back(absdev[i] / std::sqrt(std::max(scale2[i] + tau2, kMinTypeA_m2)));
+      return median(z);
+    };
+    if (medianZ(0.0, z) <= kMedianAbsNormal) return 0.0;
+    // Upper end: τ alone explains the spread (the Type A of every sample at 0).
+    z = absdev;
+    double hi = std::pow(median(z) / kMedianAbsNormal, 2);
+    double lo = 0.0;
+    // τ² to 10⁻⁴ of itself: far below its sampling error (a median of n ≤ window_frames).
+    for (int it = 0; it < 60 && hi - lo > 1e-4 * hi; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (medianZ(mid, z) > kMedianAbsNormal ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
   }
   // Exact sums and the robust gate from the window's contents.
   void refresh(std::vector<double>& scratch) {
@@ -272,9 +314,12 @@ ConservationEstimator::ConservationEstimator(const geometry::Skeleton& skeleton,
     s.recent.reserve(static_cast<std::size_t>(config_.jump_frames));
   }
   scratch_.reserve(static_cast<std::size_t>(config_.window_frames));
+  scratch_b_.reserve(static_cast<std::size_t>(config_.window_frames));
+  scratch_c_.reserve(static_cast<std::size_t>(config_.window_frames));
   mean_.resize(pairs_.size());
   var_.resize(pairs_.size());
   type_a_.resize(pairs_.size());
+  excess_.resize(pairs_.size());
   count_.resize(pairs_.size());
   window_.pairs.resize(pairs_.size());
   window_.sigma_m.assign(static_cast<std::size_t>(skeleton_.numKeypoints()), 0.0);
@@ -371,10 +416,15 @@ void ConservationEstimator::add(const HumanObservation& obs) {
     mean_[i] = m;
     var_[i] = v;
     type_a_[i] = s.windowTypeA();
+    // The short-pair correction of the length's variance applies to the excess as well.
+    excess_[i] =
+        s.windowExcess(scratch_, scratch_b_, scratch_c_) + (pairVarianceFromLengths(m, v) - v);
+    u.u_excess_m = std::sqrt(std::max(0.0, excess_[i]));
     count_[i] = u.samples;
   }
   window_.frames = frames_;
-  if (frames_ % config_.solve_every_frames == 0) solve(window_, mean_, var_, type_a_, count_);
+  if (frames_ % config_.solve_every_frames == 0)
+    solve(window_, mean_, var_, type_a_, count_, &excess_);
 }
 
 ConservationReport ConservationEstimator::wholeRun() const {
@@ -412,7 +462,8 @@ ConservationReport ConservationEstimator::wholeRun() const {
 
 void ConservationEstimator::solve(ConservationReport& report, const std::vector<double>& mean,
                                   const std::vector<double>& var, const std::vector<double>& type_a,
-                                  const std::vector<int>& n) const {
+                                  const std::vector<int>& n,
+                                  const std::vector<double>* excess_in) const {
   const int K = skeleton_.numKeypoints();
   report.sigma_m.assign(static_cast<std::size_t>(K), 0.0);
   report.sigma_known.assign(static_cast<std::size_t>(K), false);
@@ -443,7 +494,7 @@ void ConservationEstimator::solve(ConservationReport& report, const std::vector<
     const std::size_t i = rows[static_cast<std::size_t>(r)];
     s2(r) = pairVarianceFromLengths(mean[i], var[i]);
     s2_type_a(r) = type_a[i];
-    excess(r) = s2(r) - type_a[i];
+    excess(r) = excess_in != nullptr ? (*excess_in)[i] : s2(r) - type_a[i];
   }
   const double scale = std::max(1e-12, 0.5 * s2.mean());  // the weights' floor
   const double level = std::max(1e-12, 0.5 * excess.cwiseMax(0.0).mean());

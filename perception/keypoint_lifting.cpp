@@ -1,5 +1,6 @@
 #include "sepmon/perception/keypoint_lifting.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cassert>
@@ -22,6 +23,11 @@ constexpr double kHopDepth_m = 0.25;
 constexpr double kUnreferencedOffsetSigma_m = 0.05;
 // Asymptotic efficiency of the median of n Gaussian samples: sigma·sqrt(pi/2)/sqrt(n).
 constexpr double kMedianEfficiency = 1.2533141373155;
+// Standard deviation of 1.4826·MAD over n normal samples, in units of sigma/sqrt(n)
+// (asymptotic: 1/sqrt(2·0.3675)), and the one-sided 95 % normal quantile that tests a
+// window's spread against the sensor noise.
+constexpr double kMadSdFactor = 1.1664;
+constexpr double kSpreadTestQuantile = 1.6448536269514722;
 
 // Interval of the ray inside a ball.
 bool intersectRaySphere(const Vec3& o, const Vec3& u, const Vec3& c, double r, double* t0,
@@ -203,6 +209,30 @@ bool robustSurfaceDepth(const cv::Mat& depth, double depth_scale, const DepthNoi
   return true;
 }
 
+double surfaceDepthVariance(const SurfaceDepth& surface, double sigma_pixel_m,
+                            bool correlated_noise) {
+  assert(surface.samples > 0);
+  const double noise2 = sigma_pixel_m * sigma_pixel_m;
+  const double spread2 = surface.spread_m * surface.spread_m;
+  if (correlated_noise) {
+    // The window's pixels err together: its median is as noisy as one pixel, and a spread
+    // beyond the sensor noise is structure or a second surface, which biases the median.
+    return noise2 + std::max(0.0, spread2 - noise2);
+  }
+  // Independent pixel noise: the spread is itself an estimate, 1.4826·MAD of n samples, whose
+  // square scatters by 2·1.1664/sqrt(n) of the noise variance (the MAD's asymptotic
+  // efficiency for a normal sample is 0.3675). A spread within the one-sided 95 % bound of that
+  // is the pixels' own scatter (the sensor noise, and the depth rays' lateral jitter on a
+  // tilted surface): it averages over the window like the noise, with the median's
+  // efficiency. Beyond the bound it is structure (a rim, a second surface in the band),
+  // which biases the median and counts in full.
+  const double n = static_cast<double>(surface.samples);
+  const double bound2 = noise2 * (1.0 + kSpreadTestQuantile * 2.0 * kMadSdFactor / std::sqrt(n));
+  if (spread2 > bound2)
+    return kMedianEfficiency * kMedianEfficiency * noise2 / n + spread2 - noise2;
+  return kMedianEfficiency * kMedianEfficiency * std::max(noise2, spread2) / n;
+}
+
 KeypointLifter::KeypointLifter(const geometry::Skeleton& skeleton, LiftingConfig config)
     : skeleton_(skeleton), config_(config) {
   if (config_.window_radius_px < 0 || config_.window_radius_px > 3 || config_.min_samples < 1 ||
@@ -253,15 +283,20 @@ int KeypointLifter::nearestReferenced(int k, const std::vector<bool>& valid, int
 }
 
 double KeypointLifter::surfaceOffset(int k, const Vec3& origin, const std::vector<Vec3>& p,
-                                     const std::vector<bool>& ok, bool* occluded) const {
+                                     const std::vector<bool>& ok, const std::vector<Mat3>* cov,
+                                     bool* occluded, double* sigma_m) const {
   *occluded = false;
+  *sigma_m = 0.0;
   const auto kk = static_cast<std::size_t>(k);
   if (!ok[kk]) return radius_[kk];
   const Vec3 dir = (p[kk] - origin).normalized();
   const double t_centre = (p[kk] - origin).norm();
-  double own = t_centre;  // keypoints on no segment are surface points
-  double first = t_centre;
-  bool own_hit = false;
+  // The end cap of the keypoint's largest segment is a ball of radius_[k] around it, whether
+  // or not that segment's other end is known: without it, a shoulder whose hip is missing
+  // would take the collarbone's radius (0.08 m) for the flank's (0.15 m).
+  double own = t_centre - radius_[kk];  // keypoints on no segment are surface points
+  double first = own;
+  int first_capsule = -1;  // -1: the keypoint's own end cap
   const auto& segments = skeleton_.segments();
   for (std::size_t i = 0; i < capsules_.capsules.size(); ++i) {
     const geometry::Capsule& c = capsules_.capsules[i];
@@ -269,39 +304,91 @@ double KeypointLifter::surfaceOffset(int k, const Vec3& origin, const std::vecto
     double t0, t1;
     if (!intersectRayCapsule(origin, dir, c, &t0, &t1)) continue;
     if (t0 > t_centre || t1 < 0.0) continue;  // wholly behind the centre or the camera
-    first = std::min(first, t0);
-    if (touches(segments[static_cast<std::size_t>(capsules_.segment[i])], k)) {
+    if (touches(segments[static_cast<std::size_t>(capsules_.segment[i])], k))
       own = std::min(own, t0);
-      own_hit = true;
+    if (t0 < first - 1e-9) {
+      first = t0;
+      first_capsule = static_cast<int>(i);
     }
   }
-  if (!own_hit && radius_[kk] > 0.0) own = t_centre - radius_[kk];
   *occluded = first < own - kOcclusionMargin_m;
+  if (first_capsule >= 0 && cov != nullptr) {
+    // A capsule's side sets the offset, not the end cap that moves with the centre: the
+    // offset depends on where that capsule's ends are. Its variance from the reference's
+    // covariances of those ends and of the centre, by symmetric sigma points along each
+    // covariance's principal axes (the capsule rebuilt from the moved ends; the other surfaces
+    // held).
+    const auto ci = static_cast<std::size_t>(first_capsule);
+    const geometry::Segment& s = segments[static_cast<std::size_t>(capsules_.segment[ci])];
+    double others = std::numeric_limits<double>::infinity();  // the other capsules' first
+    for (std::size_t i = 0; i < capsules_.capsules.size(); ++i) {
+      const geometry::Capsule& c = capsules_.capsules[i];
+      double t0, t1;
+      if (i == ci || c.radius <= 0.0 || !intersectRayCapsule(origin, dir, c, &t0, &t1)) continue;
+      if (t0 <= t_centre && t1 >= 0.0) others = std::min(others, t0);
+    }
+    auto offsetWith = [&](const Vec3& pa, const Vec3& pb, const Vec3& pk) {
+      geometry::Capsule c{pa, pb, s.radius};
+      if (!s.isBone()) {
+        const Vec3 d = pb - pa;
+        c.a = pb;
+        c.b = pb + (s.extension / std::max(d.norm(), 1e-9)) * d;
+      }
+      const double tc = (pk - origin).dot(dir);
+      double f = std::min(others, tc - radius_[kk]);
+      double t0, t1;
+      if (intersectRayCapsule(origin, dir, c, &t0, &t1) && t1 >= 0.0) f = std::min(f, t0);
+      return tc - std::max(0.0, f);
+    };
+    const int ends[3] = {s.a, s.b, k};
+    double var = 0.0;
+    for (int e = 0; e < 3; ++e) {
+      if (e == 2 && (k == s.a || k == s.b)) break;  // the centre is one of the ends
+      const auto ke = static_cast<std::size_t>(ends[e]);
+      const Eigen::SelfAdjointEigenSolver<Mat3> eig((*cov)[ke]);
+      for (int j = 0; j < 3; ++j) {
+        const Vec3 step =
+            std::sqrt(std::max(0.0, eig.eigenvalues()(j))) * eig.eigenvectors().col(j);
+        if (!(step.squaredNorm() > 0.0)) continue;
+        const Vec3& pa = p[static_cast<std::size_t>(s.a)];
+        const Vec3& pb = p[static_cast<std::size_t>(s.b)];
+        const Vec3& pk = p[kk];
+        auto moved = [&](double sign) {
+          Vec3 a2 = pa, b2 = pb, k2 = pk;
+          if (ends[e] == s.a) a2 += sign * step;
+          if (ends[e] == s.b) b2 += sign * step;
+          if (ends[e] == k) k2 += sign * step;
+          return offsetWith(a2, b2, k2);
+        };
+        const double d = 0.5 * (moved(1.0) - moved(-1.0));
+        var += d * d;
+      }
+    }
+    *sigma_m = std::sqrt(var);
+  }
   return std::max(0.0, t_centre - std::max(0.0, first));
 }
 
 void KeypointLifter::compose(const Camera& camera, const Vec2& xn, const SurfaceDepth& surface,
-                             double offset, LiftedKeypoint& out, double offset_sigma_min) const {
+                             double offset, LiftedKeypoint& out, double offset_sigma_min,
+                             double offset_sigma_geometry) const {
   const Intrinsics& K = camera.intrinsics;
   const Vec3 n(xn.x(), xn.y(), 1.0);
   const double n_norm = n.norm();
   const double z_surface = surface.depth_m;
   const double z_centre = z_surface + offset / n_norm;
   const double sigma_pixel = camera.noise.sigmaZ(z_surface, K.fx);
-  double sigma_z = sigma_pixel;
-  if (!config_.correlated_depth_noise) {
-    sigma_z *= kMedianEfficiency / std::sqrt(static_cast<double>(surface.samples));
-  }
   const double var_px = out.sigma_px * out.sigma_px + camera.noise.sigma_px * camera.noise.sigma_px;
-  // Spread beyond the sensor noise is surface structure or a second surface in the window: it
-  // biases the median, so it counts in full; the slope turns the keypoint's pixel error into
-  // a depth error of the sampled surface.
-  const double excess2 =
-      std::max(0.0, surface.spread_m * surface.spread_m - sigma_pixel * sigma_pixel);
-  sigma_z = std::sqrt(sigma_z * sigma_z + excess2 +
-                      surface.slope_m_per_px * surface.slope_m_per_px * var_px);
+  // The slope turns the keypoint's pixel error into a depth error of the sampled surface.
+  const double sigma_z =
+      std::sqrt(surfaceDepthVariance(surface, sigma_pixel, config_.correlated_depth_noise) +
+                surface.slope_m_per_px * surface.slope_m_per_px * var_px);
+  // The body's shape against the model's capsules (offset_residual_fraction), and the
+  // reference's own uncertainty where another part's surface sets the offset.
   const double sigma_offset_z =
-      std::max(config_.offset_residual_fraction * offset, offset_sigma_min) / n_norm;
+      std::max(std::hypot(config_.offset_residual_fraction * offset, offset_sigma_geometry),
+               offset_sigma_min) /
+      n_norm;
   const double var_zc = sigma_z * sigma_z + sigma_offset_z * sigma_offset_z;
   const Mat2 J_inv = pixelJacobian(K, xn).inverse();
   Mat3 cov_cam = Mat3::Zero();
@@ -349,8 +436,10 @@ void KeypointLifter::lift(const Camera& camera, const cv::Mat& depth, const Open
     for (std::size_t k = 0; k < n; ++k) {
       LiftedKeypoint& o = out[k];
       if (!o.has_2d || !camera.has_depth) continue;
-      const double offset = surfaceOffset(static_cast<int>(k), origin, reference->p_world,
-                                          reference->valid, &o.occluded);
+      double offset_sigma = 0.0;
+      const double offset =
+          surfaceOffset(static_cast<int>(k), origin, reference->p_world, reference->valid,
+                        &reference->cov, &o.occluded, &offset_sigma);
       double expected = 0.0, extra_band = 0.0, offset_sigma_min = 0.0;
       if (reference->valid[k]) {
         const Vec3 n_cam(xn_[k].x(), xn_[k].y(), 1.0);
@@ -371,8 +460,32 @@ void KeypointLifter::lift(const Camera& camera, const cv::Mat& depth, const Open
       }
       if (robustSurfaceDepth(depth, camera.depth_scale, camera.noise, camera.intrinsics.fx,
                              o.pixel_px, config_, expected, scratch_, &surface_[k], extra_band)) {
-        compose(camera, xn_[k], surface_[k], offset, o, offset_sigma_min);
+        compose(camera, xn_[k], surface_[k], offset, o, offset_sigma_min, offset_sigma);
       }
+    }
+    // The keypoints the reference lacks took their own radius as the offset, uncertain by a
+    // body part's half thickness. Their offsets again, from the reference completed with this
+    // camera's lifts of them: the surface geometry from the best estimate of each part.
+    centres_ = reference->p_world;
+    centre_ok_ = reference->valid;
+    centre_cov_ = reference->cov;
+    bool completed = false;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (reference->valid[k] || !out[k].valid) continue;
+      centres_[k] = out[k].p_world;
+      centre_ok_[k] = true;
+      centre_cov_[k] = out[k].cov_world;
+      completed = true;
+    }
+    if (!completed) return;
+    geometry::buildHumanCapsules(skeleton_, centres_, centre_ok_, capsules_);
+    for (std::size_t k = 0; k < n; ++k) {
+      LiftedKeypoint& o = out[k];
+      if (reference->valid[k] || !o.valid) continue;
+      double offset_sigma = 0.0;
+      const double offset = surfaceOffset(static_cast<int>(k), origin, centres_, centre_ok_,
+                                          &centre_cov_, &o.occluded, &offset_sigma);
+      compose(camera, xn_[k], surface_[k], offset, o, 0.0, offset_sigma);
     }
     return;
   }
@@ -390,7 +503,9 @@ void KeypointLifter::lift(const Camera& camera, const cv::Mat& depth, const Open
       LiftedKeypoint& o = out[k];
       double offset = radius_[k];
       if (p != nullptr) {
-        offset = surfaceOffset(static_cast<int>(k), origin, *p, *ok, &o.occluded);
+        double unused_sigma = 0.0;
+        offset = surfaceOffset(static_cast<int>(k), origin, *p, *ok, nullptr, &o.occluded,
+                               &unused_sigma);
       }
       compose(camera, xn_[k], surface_[k], offset, o);
     }

@@ -99,6 +99,8 @@ void readKeypoints(const YamlMap& m, MonitorConfig& c) {
       m.number("min_confidence", c.lifting.keypoint_noise.min_confidence, 0.0, 1.0);
   c.lifting.correlated_depth_noise =
       m.boolean("correlated_depth_noise", c.lifting.correlated_depth_noise);
+  c.lifting.offset_residual_fraction =
+      m.number("offset_residual_fraction", c.lifting.offset_residual_fraction, 0.0, 1.0);
   c.bone_length_check = m.boolean("bone_length_check", c.bone_length_check);
   c.triangulation.gate_depth = m.number("depth_gate", c.triangulation.gate_depth, 0.1, 1000.0);
   c.conservation.window_frames =

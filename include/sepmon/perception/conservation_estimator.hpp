@@ -59,6 +59,7 @@ struct SegmentUncertainty {
   double u_m = 0.0;         // std of the measured length
   double u_rel = 0.0;       // u_m / mean_length_m
   double u_type_a_m = 0.0;  // the part of u_m the Type A covariances predict (along the bone)
+  double u_excess_m = 0.0;  // the spread beyond each length's own Type A (what Type B models)
   bool reliable = false;    // samples >= warmup_frames
   bool jump = false;        // the length jumped (within the window; ever for the run)
   int outliers = 0;         // rejected lengths
@@ -130,7 +131,7 @@ class ConservationEstimator {
   // mean, var: the pairs' length statistics; type_a: their mean along-bone Type A variance.
   void solve(ConservationReport& report, const std::vector<double>& mean,
              const std::vector<double>& var, const std::vector<double>& type_a,
-             const std::vector<int>& n) const;
+             const std::vector<int>& n, const std::vector<double>* excess = nullptr) const;
 
   geometry::Skeleton skeleton_;
   ConservationConfig config_;
@@ -139,8 +140,8 @@ class ConservationEstimator {
   ConservationReport window_;
   int frames_ = 0;
   // Workspace.
-  std::vector<double> scratch_;
-  std::vector<double> mean_, var_, type_a_;
+  std::vector<double> scratch_, scratch_b_, scratch_c_;
+  std::vector<double> mean_, var_, type_a_, excess_;
   std::vector<int> count_;
 };
 

@@ -80,6 +80,15 @@ bool robustSurfaceDepth(const cv::Mat& depth, double depth_scale, const DepthNoi
                         double expected_depth_m, std::vector<double>& scratch, SurfaceDepth* out,
                         double extra_band_m = 0.0);
 
+/// Variance (m², camera z) of `surface.depth_m` as the depth of the surface at its pixel,
+/// given the sensor's per-pixel noise `sigma_pixel_m` there. Correlated noise: one pixel's
+/// variance plus the spread beyond it. Independent noise: the median's efficiency
+/// (π/2)·σ²/n, with σ the larger of the sensor noise and the window's spread while that spread
+/// is within the one-sided 95 % sampling bound of the noise; beyond it the excess spread
+/// counts in full (structure that biases the median). `surface.samples` > 0.
+double surfaceDepthVariance(const SurfaceDepth& surface, double sigma_pixel_m,
+                            bool correlated_noise);
+
 /// Lifts people's 2D keypoints with one camera's depth. Build once per skeleton; lift() per
 /// camera and frame (no allocation after the first call).
 class KeypointLifter {
@@ -104,12 +113,16 @@ class KeypointLifter {
  private:
   // True when segment s's capsule contains keypoint k's centre (an extension only its b).
   static bool touches(const geometry::Segment& s, int k);
-  // Surface→centre offset of keypoint k seen from `origin`: the first surface of capsules_
-  // (built from centres p/ok) on the ray to k's centre.
+  // Surface→centre offset of keypoint k seen from `origin`: the first surface on the ray to
+  // k's centre, of capsules_ (built from centres p/ok) and of k's own end cap (radius_[k]).
+  // *sigma_m: when another part's surface comes first and `cov` (the centres' covariances) is
+  // given, the offset's standard deviation from that part's and k's positions along the ray.
   double surfaceOffset(int k, const Vec3& origin, const std::vector<Vec3>& p,
-                       const std::vector<bool>& ok, bool* occluded) const;
+                       const std::vector<bool>& ok, const std::vector<Mat3>* cov, bool* occluded,
+                       double* sigma_m) const;
   void compose(const Camera& camera, const Vec2& xn, const SurfaceDepth& surface, double offset,
-               LiftedKeypoint& out, double offset_sigma_min = 0.0) const;
+               LiftedKeypoint& out, double offset_sigma_min = 0.0,
+               double offset_sigma_geometry = 0.0) const;
   // The keypoint nearest to k along the segments (<= 2 hops) that `valid` has; -1: none.
   int nearestReferenced(int k, const std::vector<bool>& valid, int* hops) const;
 
@@ -122,6 +135,7 @@ class KeypointLifter {
   geometry::HumanCapsules capsules_;
   std::vector<Vec3> centres_;
   std::vector<bool> centre_ok_;
+  std::vector<Mat3> centre_cov_;
   std::vector<Vec2> xn_;
   std::vector<SurfaceDepth> surface_;
 };

@@ -301,6 +301,77 @@ TEST(ConservationEstimatorTest, MixedTypeALevelsInOneWindowDoNotHideTypeB) {
   EXPECT_GE(checked, 14);
 }
 
+TEST(ConservationEstimatorTest, AFewGrossLengthsDoNotSetTheWindowsTypeB) {
+  // Honest Type A of 10 mm per axis everywhere, an extra 12 mm that Type A does not describe on
+  // RElbow, RWrist and RHip, and, in 3 % of the frames, a 100 mm error on LShoulder whose
+  // covariance still says 10 mm (a depth from the wrong surface that passed the depth gate).
+  // The window's Type B must find the 12 mm and must not spread the rare gross errors over
+  // every frame of LShoulder. A pooled var(L) − mean(Type A) (what wholeRun() keeps) does.
+  const std::vector<int> extra_on{3, 4, 9};
+  std::vector<double> extra(25, 0.0);
+  for (int k : extra_on) extra[static_cast<std::size_t>(k)] = 0.012;
+  const int shoulder = 5;  // LShoulder
+  const double sigma_a = 0.010, gross = 0.100, p_gross = 0.03;
+  std::mt19937 rng(9090);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  ConservationConfig config;
+  config.window_frames = 3000;
+  config.warmup_frames = 90;
+  config.solve_every_frames = 3000;  // the window's estimate after the last frame
+  ConservationEstimator estimator(body25(), config);
+  const auto& pairs = estimator.pairs();
+  const int frames = 3000;
+  HumanObservation obs;
+  for (int i = 0; i < frames; ++i) {
+    const std::vector<Vec3> truth = testing::walkingBody25(i / 30.0);
+    obs.reset(PoseModel::kBody25, 25);
+    for (std::size_t k = 0; k < 25; ++k) {
+      Vec3 e = sigma_a * Vec3(g(rng), g(rng), g(rng)) + extra[k] * Vec3(g(rng), g(rng), g(rng));
+      if (static_cast<int>(k) == shoulder && uni(rng) < p_gross)
+        e += gross * Vec3(g(rng), g(rng), g(rng)).normalized();
+      obs.set(static_cast<int>(k), truth[k] + e, sigma_a * sigma_a * Mat3::Identity(), 1.0,
+              KeypointSource::kFused, 2);
+    }
+    estimator.add(obs);
+  }
+  const ConservationReport& w = estimator.window();
+  const ConservationReport run = estimator.wholeRun();
+  ASSERT_TRUE(w.reliable);
+  // Standard errors: the window's excess comes from the median of the normalised deviations,
+  // whose scale estimate has 1/0.3675 the variance of a standard deviation's (the MAD's
+  // efficiency for a normal sample); solveCovariance takes the Gaussian var(s²) = 2 s²/(n-1),
+  // so the pairs' s² enter multiplied by sqrt(1/0.3675) = 1.65.
+  std::vector<double> s2(pairs.size());
+  for (std::size_t p = 0; p < pairs.size(); ++p)
+    s2[p] =
+        1.65 * (2.0 * sigma_a * sigma_a + std::pow(extra[static_cast<std::size_t>(pairs[p].a)], 2) +
+                std::pow(extra[static_cast<std::size_t>(pairs[p].b)], 2));
+  std::vector<int> col;
+  const MatX cov_x = solveCovariance(pairs, s2, w, &col);
+  for (int k : {3, 4, 9, 2, 6, 10, 12}) {  // the extra error, and clean neighbours
+    const auto kk = static_cast<std::size_t>(k);
+    ASSERT_GE(col[kk], 0);
+    const double se = std::sqrt(cov_x(col[kk], col[kk]));
+    EXPECT_LT(4.0 * se, 0.012 * 0.012) << "test design: " << body25().keypointNames()[kk];
+    EXPECT_NEAR(w.sigma_m[kk] * w.sigma_m[kk], extra[kk] * extra[kk], 4.0 * se)
+        << body25().keypointNames()[kk] << " window sigma " << w.sigma_m[kk];
+  }
+  // LShoulder: 3 % contamination moves the median of |z| from 0.6745 to 0.699 (the clean
+  // 97 % must hold half the samples), so the scale of its pairs' lengths reads 3.6 % high and
+  // their variance 7.4 %: 0.074 · 2σ_A² of bias in each pair's excess, which the solve shares
+  // between the pair's ends. The bound below is that bias in full plus 4 standard errors.
+  const auto ks = static_cast<std::size_t>(shoulder);
+  const double se_shoulder = std::sqrt(cov_x(col[ks], col[ks]));
+  const double bound = 0.074 * 2.0 * sigma_a * sigma_a + 4.0 * se_shoulder;
+  std::printf("  LShoulder: window sigma_B %.4f, whole-run (pooled) %.4f, bound %.4f\n",
+              w.sigma_m[ks], run.sigma_m[ks], std::sqrt(bound));
+  EXPECT_LT(w.sigma_m[ks] * w.sigma_m[ks], bound);
+  // The pooled variance takes the gross lengths in (most pass the 4.5σ gate, about 90 mm: the
+  // error's component along the bone is 100 mm·|cos|) and fails the bound.
+  EXPECT_GT(run.sigma_m[ks] * run.sigma_m[ks], bound) << "the test would not see the difference";
+}
+
 TEST(ConservationEstimatorTest, SlidingWindowTracksTheRecentFrames) {
   NoisyStream stream;
   stream.sigma.assign(25, 0.01);

@@ -108,6 +108,59 @@ TEST(RobustSurfaceDepthTest, MeasuresTheSlopeOfATiltedSurface) {
   EXPECT_NEAR(s.slope_m_per_px, 0.001, 1e-6);
 }
 
+TEST(SurfaceDepthVarianceTest, IndependentPixelNoiseGivesTheMediansSpread) {
+  // A flat surface at 2.5 m with independent pixel noise sigma_z = 20 mm (a 5×5 window, the
+  // expected depth known): the only error is the window median's. Its normalised errors'
+  // 95th percentile must be 1.96 within 10 %: at 4000 windows the quantile's standard error is
+  // sqrt(0.95·0.05/4000)/φ(1.96) = 0.059 (3 % of 1.96), so 10 % is over 3 standard errors.
+  // Counting every spread above the sensor noise as structure (the MAD's own sampling scatter
+  // puts half of the windows there) makes it about 1.5: too wide.
+  DepthNoiseModel noise;
+  noise.baseline = 0.05;
+  noise.subpixel = 0.020 * 424.0 * 0.05 / (2.5 * 2.5);  // sigma_z(2.5 m) = 20 mm
+  LiftingConfig config;
+  config.correlated_depth_noise = false;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<double> scratch, z;
+  cv::Mat depth(5, 5, CV_32FC1);
+  int structure = 0;
+  const int draws = 4000;
+  for (int i = 0; i < draws; ++i) {
+    for (int r = 0; r < 5; ++r)
+      for (int c = 0; c < 5; ++c) depth.at<float>(r, c) = static_cast<float>(2.5 + 0.020 * g(rng));
+    SurfaceDepth s;
+    ASSERT_TRUE(
+        robustSurfaceDepth(depth, 0.001, noise, 424.0, Vec2(2, 2), config, 2.5, scratch, &s));
+    const double sigma_pixel = noise.sigmaZ(s.depth_m, 424.0);
+    const double var = surfaceDepthVariance(s, sigma_pixel, false);
+    const double median_var = std::pow(1.2533141373155 * sigma_pixel, 2) / s.samples;
+    structure += var > 2.0 * median_var ? 1 : 0;
+    z.push_back(std::abs(s.depth_m - 2.5) / std::sqrt(var));
+  }
+  std::sort(z.begin(), z.end());
+  const double q95 = z[static_cast<std::size_t>(0.95 * draws)];
+  std::printf("flat window: q95 |e|/sigma %.3f, spread taken as structure in %.3f\n", q95,
+              static_cast<double>(structure) / draws);
+  EXPECT_NEAR(q95, 1.96, 0.196);
+  // The one-sided 95 % test flags about 5 % of pure-noise windows (the asymptotic MAD
+  // variance at n = 25: between 2 % and 10 %).
+  EXPECT_GT(structure, 0.02 * draws);
+  EXPECT_LT(structure, 0.10 * draws);
+  // Structure: the window's depths spread evenly over ±55 mm in no plane (a rim, folds of
+  // clothing), far beyond the noise's bound. It counts in full.
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c)
+      depth.at<float>(r, c) =
+          static_cast<float>(2.5 + 0.055 * (((r * 5 + c) * 7) % 25 - 12) / 12.0);
+  SurfaceDepth s;
+  ASSERT_TRUE(robustSurfaceDepth(depth, 0.001, noise, 424.0, Vec2(2, 2), config, 2.5, scratch, &s));
+  const double sigma_pixel = noise.sigmaZ(s.depth_m, 424.0);
+  EXPECT_GT(s.spread_m, 1.39 * sigma_pixel);  // the bound at n = 25: sqrt(1 + 0.767)
+  EXPECT_GE(surfaceDepthVariance(s, sigma_pixel, false),
+            s.spread_m * s.spread_m - sigma_pixel * sigma_pixel);
+}
+
 // A person of the walking sequence seen by cam0, its exact 2D keypoints as an OpenPose person.
 struct Scene {
   Camera cam = testing::twoCameraRig()[0];
@@ -129,7 +182,8 @@ Scene makeScene(double t, std::mt19937& rng, double sigma_px) {
     s.person.pixel.push_back(ok ? px : Vec2::Zero());
     s.person.confidence.push_back(ok ? 1.0 : 0.0);
     s.person.valid2d.push_back(ok);
-    s.reference.set(static_cast<int>(k), s.truth[k], Mat3::Identity(), 1.0,
+    // The reference is the truth: no uncertainty to propagate into the offsets.
+    s.reference.set(static_cast<int>(k), s.truth[k], Mat3::Zero(), 1.0,
                     KeypointSource::kTriangulated, 2);
   }
   return s;
@@ -169,6 +223,29 @@ TEST(KeypointLifterTest, CorrectsFromTheSurfaceToTheJointCentre) {
   // (from the lifted neighbours) must recover most of it.
   EXPECT_GT(err_surface / n, 0.05);
   EXPECT_LT(err_self / n, 0.015);
+}
+
+TEST(KeypointLifterTest, AJointsOwnEndCapSetsItsOffsetWhenANeighbourIsMissing) {
+  // The shoulder is the end of the flank (radius 0.15 m) and of the collarbone (0.08 m). With
+  // the hip missing from the reference, the flank's capsule cannot be built, but its end cap
+  // around the shoulder is still body: the offset stays 0.15 m along a ray through the
+  // centre, not the collarbone's 0.08 m (which put the shoulder 7 cm too near the camera).
+  // Noise-free depth and exact pixels: the lifted shoulder is within 5 mm (the window median
+  // on the curved cap, as in CorrectsFromTheSurfaceToTheJointCentre).
+  std::mt19937 rng(1);
+  Scene s = makeScene(0.3, rng, 0.0);
+  const cv::Mat depth = testing::renderDepth(s.cam, body25(), s.truth);
+  const int shoulder = body25().keypointIndex("RShoulder");
+  const int hip = body25().keypointIndex("RHip");
+  s.reference.clear(hip);
+  KeypointLifter lifter(body25());
+  std::vector<LiftedKeypoint> out;
+  lifter.lift(s.cam, depth, s.person, &s.reference, out);
+  const LiftedKeypoint& l = out[static_cast<std::size_t>(shoulder)];
+  ASSERT_TRUE(l.valid);
+  ASSERT_FALSE(l.occluded);
+  EXPECT_NEAR(l.offset_m, 0.15, 0.005);
+  EXPECT_LT((l.p_world - s.truth[static_cast<std::size_t>(shoulder)]).norm(), 0.005);
 }
 
 TEST(KeypointLifterTest, CovarianceMatchesErrorsFromIndependentPixelAndDepthNoise) {
