@@ -67,13 +67,12 @@ void CloudFuser::buildRaySkip(std::size_t i, const cv::Mat& depth) {
   const DepthProjector& projector = *projectors_[i];
   const VoxelGrid& grid = *filter_.voxelGrid();
   const CellMask& mask = *grid.mask();
-  const std::optional<Aabb>& crop = filter_.config().crop_world;
-  const Vec3f lo = crop ? Vec3f(crop->min.cast<float>()) : Vec3f::Constant(-INFINITY);
-  const Vec3f hi = crop ? Vec3f(crop->max.cast<float>()) : Vec3f::Constant(INFINITY);
-  // The test appendWorld and the voxel grid apply, on the same float point.
+  const std::optional<Aabb>& box = filter_.config().crop_world;
+  const FloatCrop crop(box ? &*box : nullptr);
+  // The tests appendWorld and the voxel grid apply, on the same float point.
   const auto skippable = [&](std::size_t pixel, std::uint16_t raw) {
     const Vec3f p = projector.worldPoint(pixel, raw);
-    if (!((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all())) return false;
+    if (!crop.contains(p)) return false;
     std::array<int, 3> cell;
     return grid.findCell(p, cell) && mask.masked(cell);
   };

@@ -137,6 +137,12 @@ void DepthProjector::toCameraCloud(const cv::Mat& depth, std::uint8_t camera_ind
   }
 }
 
+FloatCrop::FloatCrop(const Aabb* box)
+    : lo(box ? Vec3f(box->min.cast<float>())
+             : Vec3f::Constant(-std::numeric_limits<float>::infinity())),
+      hi(box ? Vec3f(box->max.cast<float>())
+             : Vec3f::Constant(std::numeric_limits<float>::infinity())) {}
+
 std::size_t DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t camera_index,
                                         const Aabb* crop_world, PointCloud& out) const {
   return appendWorld(depth, camera_index, crop_world, nullptr, out).valid;
@@ -149,10 +155,7 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
   if (out.isOrganised())
     throw std::invalid_argument("DepthProjector::appendWorld: output cloud is organised");
   const Intrinsics& k = camera_.intrinsics;
-  const Aabb everything{Vec3::Constant(-std::numeric_limits<double>::infinity()),
-                        Vec3::Constant(std::numeric_limits<double>::infinity())};
-  const Aabb& box = crop_world ? *crop_world : everything;
-  const Vec3f lo = box.min.cast<float>(), hi = box.max.cast<float>();
+  const FloatCrop crop(crop_world);
   const std::size_t pixels = static_cast<std::size_t>(k.width) * k.height;
   const bool skipping = skip != nullptr && !skip->none && skip->lo.size() == pixels;
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -186,7 +189,7 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
         continue;
       }
       const Vec3f p = worldPoint(pixel, raw);
-      if (!((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all())) continue;
+      if (!crop.contains(p)) continue;
       ++counts.cropped;
       xyz[n] = p;
       cam[n] = camera_index;

@@ -35,12 +35,18 @@ struct Attempt {
   int layer;
 };
 
-inline double uniformPlusMinus34(std::uint64_t word_p, std::uint64_t extra) {
+// w < 2^52 as a double, exactly: its bits under 2^52's exponent, minus 2^52 (integer and
+// double operations only, so loops of it vectorise without AVX-512DQ).
+inline double exactFromBits(std::uint64_t w) {
   constexpr std::uint64_t kMagic = 0x4330000000000000ULL;  // the bits of 2^52
-  const std::uint64_t bits = ((word_p << 2) | (extra >> 8)) | kMagic;
+  const std::uint64_t bits = w | kMagic;
   double m;
   std::memcpy(&m, &bits, sizeof m);
-  return ((m - 0x1.0p52) + 0.5) * 0x1.0p-33 - 1.0;
+  return m - 0x1.0p52;
+}
+
+inline double uniformPlusMinus34(std::uint64_t word_p, std::uint64_t extra) {
+  return (exactFromBits((word_p << 2) | (extra >> 8)) + 0.5) * 0x1.0p-33 - 1.0;
 }
 
 inline std::uint64_t extraBits(std::uint64_t word3, int p) { return (word3 >> (10 * p)) & 0x3FF; }
@@ -134,14 +140,6 @@ struct RejectBatch {
   unsigned char accept[kCapacity];
 };
 
-inline double exactFromLow32(std::uint64_t w) {  // w < 2^32, converted with the 2^52 trick
-  constexpr std::uint64_t kMagic = 0x4330000000000000ULL;
-  const std::uint64_t bits = w | kMagic;
-  double m;
-  std::memcpy(&m, &bits, sizeof m);
-  return m - 0x1.0p52;
-}
-
 // accept[k] = 1 where the wedge test of reject k passes with the uniform from words w0, w1 of
 // its first redraw call (toOpenUnit of (w0 << 32) | w1, exactly as RedrawSource::uniform);
 // x[k] is then its normal. The base layer (layer 0) never passes here.
@@ -153,7 +151,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void wedgeTe
   for (int k = 0; k < count; ++k) {
     const std::int32_t l = layer[k];
     // (w0·2^32 + w1) >> 11 = w0·2^21 + (w1 >> 11): both parts exact, their sum (53 bits) too.
-    const double m = exactFromLow32(w0[k]) * 0x1.0p21 + exactFromLow32(w1[k] >> 11);
+    const double m = exactFromBits(w0[k]) * 0x1.0p21 + exactFromBits(w1[k] >> 11);
     const double uniform = (m + 0.5) * 0x1.0p-53;
     const double xk = u[k] * layer_x[l];
     const double y = layer_f[l + 1] + uniform * (layer_f[l] - layer_f[l + 1]);

@@ -28,6 +28,15 @@ struct RaySkip {
   float keep_x_min = 0.0f, keep_x_max = 0.0f, keep_y_min = 0.0f, keep_y_max = 0.0f;
 };
 
+/// A crop box in float, tested as appendWorld tests its points (null box: everything).
+struct FloatCrop {
+  explicit FloatCrop(const Aabb* box);
+  bool contains(const Vec3f& p) const {
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+  }
+  Vec3f lo, hi;
+};
+
 /// What appendWorld did with one image.
 struct AppendCounts {
   std::size_t valid = 0;    // valid depth pixels (before the crop)
