@@ -143,11 +143,11 @@ void prepareRobot(const PmuFrame& frame, int r, BlockWorkspace& ws) {
   ws.robot_ready[ri] = 1;
 }
 
-void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
-                 std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws) {
+void sampleRobot(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
+                 BlockWorkspace& ws) {
   sampleJoints(frame, seed, stream, t0, ws);
   for (std::size_t r = 0; r < frame.robots.size(); ++r)
-    if (!selection || selection->robot_used[r]) prepareRobot(frame, static_cast<int>(r), ws);
+    prepareRobot(frame, static_cast<int>(r), ws);
 }
 
 void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws) {
@@ -169,9 +169,9 @@ void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws) {
   ws.human_ready[hi] = 1;
 }
 
-void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorkspace& ws) {
+void prepareHumans(const PmuFrame& frame, BlockWorkspace& ws) {
   for (std::size_t h = 0; h < frame.humans.size(); ++h)
-    if (!selection || selection->human_used[h]) prepareHuman(frame, static_cast<int>(h), ws);
+    prepareHuman(frame, static_cast<int>(h), ws);
 }
 
 namespace {

@@ -81,8 +81,8 @@ void FclBlockEvaluator::evaluate(const PmuFrame& frame, const std::vector<int>& 
   Impl& im = *impl_;
   ws.begin(frame, count);
   sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
-  sampleRobot(frame, nullptr, seed, stream, t0, ws);
-  prepareHumans(frame, nullptr, ws);
+  sampleRobot(frame, seed, stream, t0, ws);
+  prepareHumans(frame, ws);
   reserve(frame);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int i = 0; i < count; ++i) {

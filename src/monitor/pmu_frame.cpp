@@ -343,14 +343,7 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
   sel.per_link = per_link;
   sel.pruned = settings.enabled && np > 0;
   sel.pairs_kept = 0;
-  sel.robot_used.assign(frame.robots.size(), 0);
-  sel.human_used.assign(frame.humans.size(), 0);
-  for (std::size_t i = 0; i < np; ++i) {
-    if (!sel.pair_kept[i]) continue;
-    ++sel.pairs_kept;
-    sel.robot_used[static_cast<std::size_t>(frame.pairs[i].robot)] = 1;
-    sel.human_used[static_cast<std::size_t>(frame.pairs[i].human)] = 1;
-  }
+  for (std::size_t i = 0; i < np; ++i) sel.pairs_kept += sel.pair_kept[i];
   sel.keypoints_drawn = 0;
   for (unsigned char d : sel.keypoint_drawn) sel.keypoints_drawn += d;
 }

@@ -54,13 +54,13 @@ void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t strea
                   BlockWorkspace& ws);
 /// The linearised ends and the core of robot term r (once per block; the joints drawn).
 void prepareRobot(const PmuFrame& frame, int r, BlockWorkspace& ws);
-/// sampleJoints, then prepareRobot for the robot terms `selection` uses (all when null).
-void sampleRobot(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
-                 std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws);
+/// sampleJoints, then prepareRobot for every robot term (the FCL engine's block).
+void sampleRobot(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
+                 BlockWorkspace& ws);
 /// Extension ends and core of human term h (once per block; its keypoints sampled).
 void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws);
-/// prepareHuman for the human terms `selection` uses (all when null).
-void prepareHumans(const PmuFrame& frame, const Selection* selection, BlockWorkspace& ws);
+/// prepareHuman for every human term (the FCL engine's block).
+void prepareHumans(const PmuFrame& frame, BlockWorkspace& ws);
 
 /// The fast engine on one block: per-link minima over the pairs `selection` keeps, pruned
 /// further with the block's own largest displacements (exact: docs/pmu.md §3), or over every

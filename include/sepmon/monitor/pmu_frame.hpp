@@ -53,8 +53,6 @@ struct PairTerm {
 struct Selection {
   std::vector<unsigned char> pair_kept;       // [p]: evaluated in every trial
   std::vector<unsigned char> keypoint_drawn;  // [t]: drawn in every trial (constants: never)
-  std::vector<unsigned char> robot_used;      // [r]: RobotTerm r is in a kept pair
-  std::vector<unsigned char> human_used;      // [h]: HumanTerm h is in a kept pair
   int pairs_kept = 0;
   int keypoints_drawn = 0;
   bool per_link = true;  // exact per link (groups: the links' pairs) or globally (all pairs)
