@@ -13,6 +13,7 @@
 #include <string>
 
 #include "sepmon/geometry/capsule_distance.hpp"
+#include "sepmon/perception/skeleton_init.hpp"
 
 namespace sepmon::perception {
 namespace {
@@ -20,6 +21,15 @@ namespace {
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 constexpr double kDefaultBone_m = 0.25;  // a bone the initialisation does not see
+// Pull of a hidden limb bone towards its rest direction (unit-vector units). Against the
+// continuity prior of a hidden bone (hidden_sigma_m 1 cm at a 0.3 m bone end: 0.033), the
+// bone moves (0.033 / 0.15)^2 = 5 % of the way to rest per frame: a time constant of 20
+// frames (0.7 s at 30 fps), longer than an occlusion by a passing link, shorter than a
+// wrongly placed arm should last.
+constexpr double kRestSigma = 0.15;
+// A hidden bone's end, per axis, as a fraction of the bone's length: a cone of about +-30 deg
+// (sin 30 deg = 0.5) about the direction the priors hold.
+constexpr double kHiddenSpread = 0.5;
 
 // A parameter block of the kinematic tree.
 enum class BlockKind { kRoot, kDirection, kLength };
@@ -42,11 +52,20 @@ struct SkeletonFitter::Impl {
   std::vector<std::vector<int>> path;  // bones (child keypoints) from the root down to k
   std::vector<int> fit_segments;       // segments whose ends are both on the tree
   std::vector<int> mirror;             // the left/right counterpart's bone (by name), or -1
+  std::vector<int> soles;              // heel and big toe keypoints on the tree
+  // Foot bones (ankle -> heel, heel -> big toe) with their direction in the body frame
+  // (x forward, y left, z up) of the standing pose; the hips that give the body's heading.
+  std::vector<std::pair<int, Vec3>> foot_bones;
+  int right_hip = -1, left_hip = -1;
+  // Limb bones (upper arms, forearms, thighs, shanks) with their direction at rest in the
+  // body frame (the standing pose: arms hanging, legs straight).
+  std::vector<std::pair<int, Vec3>> rest_bones;
   // Parameters.
   std::vector<std::array<double, 3>> root_pos;
   std::vector<std::array<double, 3>> dir;
   std::vector<double> len;
   std::vector<double> length_sum, init_len;
+  std::vector<std::array<double, 3>> prev_dir;  // the bones' directions in the last fit
   int length_count = 0;
   // Tracking state.
   bool initialised = false;
@@ -109,6 +128,20 @@ struct SkeletonFitter::Impl {
         n += static_cast<int>(assigned[static_cast<std::size_t>(s)].size());
     }
     return n;
+  }
+  // Points associated with bone k's own capsule (the segment from its parent to k); for a
+  // kinematic link without a capsule (ankle -> heel), those of the capsules at k.
+  int boneSupport(int k) const {
+    const int pk = parent[static_cast<std::size_t>(k)];
+    int n = 0;
+    bool has = false;
+    for (int s : fit_segments) {
+      const geometry::Segment& seg = skeleton.segments()[static_cast<std::size_t>(s)];
+      if (!seg.isBone() || !((seg.a == pk && seg.b == k) || (seg.a == k && seg.b == pk))) continue;
+      has = true;
+      n += static_cast<int>(assigned[static_cast<std::size_t>(s)].size());
+    }
+    return has ? n : support(k);
   }
   void build();
   void initialise(const HumanObservation& init);
@@ -344,6 +377,35 @@ struct LengthPrior {
   }
 };
 
+// A bone's unit direction near a target direction: (u - target) * inv_sigma.
+struct DirectionPrior {
+  Vec3 target;
+  double inv_sigma;
+  template <typename T>
+  bool operator()(const T* u, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = (u[i] - T(target[i])) * T(inv_sigma);
+    return true;
+  }
+};
+
+// A keypoint at a height: (z - height) / sigma.
+class HeightCost final : public ChainedCost {
+ public:
+  HeightCost(const SkeletonFitter::Impl& model, int k, double height, double sigma)
+      : ChainedCost(model, {k}, 1), height_(height), inv_sigma_(1.0 / sigma) {}
+
+ private:
+  bool residual(const Vec3* p, double* r, RowMat* dr_dp) const override {
+    r[0] = (p[0].z() - height_) * inv_sigma_;
+    if (dr_dp != nullptr) {
+      dr_dp->setZero();
+      (*dr_dp)(0, 2) = inv_sigma_;
+    }
+    return true;
+  }
+  double height_, inv_sigma_;
+};
+
 }  // namespace
 
 void SkeletonFitter::Impl::build() {
@@ -421,6 +483,31 @@ void SkeletonFitter::Impl::build() {
     const int m = index((std::string(1, name[0] == 'R' ? 'L' : 'R') + name.substr(1)).c_str());
     if (m >= 0 && parent[static_cast<std::size_t>(m)] >= 0) mirror[static_cast<std::size_t>(k)] = m;
   }
+  // Feet: the sole keypoints, and the foot bones' directions in the standing pose.
+  HumanObservation stand;
+  standingPose(skeleton, 1.0, Vec3::Zero(), 0.0, 0.0, stand);
+  right_hip = index("RHip");
+  left_hip = index("LHip");
+  for (const char* side : {"R", "L"}) {
+    for (const char* end : {"Heel", "BigToe"}) {
+      const int k = index((std::string(side) + end).c_str());
+      if (k < 0 || parent[static_cast<std::size_t>(k)] < 0) continue;
+      soles.push_back(k);
+      const auto kk = static_cast<std::size_t>(k);
+      const auto pk = static_cast<std::size_t>(parent[kk]);
+      if (stand.valid[kk] && stand.valid[pk])
+        foot_bones.emplace_back(k, (stand.p_world[kk] - stand.p_world[pk]).normalized());
+    }
+  }
+  for (const char* end :
+       {"RElbow", "RWrist", "LElbow", "LWrist", "RKnee", "RAnkle", "LKnee", "LAnkle"}) {
+    const int k = index(end);
+    if (k < 0 || parent[static_cast<std::size_t>(k)] < 0) continue;
+    const auto kk = static_cast<std::size_t>(k);
+    const auto pk = static_cast<std::size_t>(parent[kk]);
+    if (stand.valid[kk] && stand.valid[pk])
+      rest_bones.emplace_back(k, (stand.p_world[kk] - stand.p_world[pk]).normalized());
+  }
   const auto& segments = skeleton.segments();
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (component[static_cast<std::size_t>(segments[s].a)] >= 0 &&
@@ -429,6 +516,7 @@ void SkeletonFitter::Impl::build() {
   }
   root_pos.assign(roots.size(), {0.0, 0.0, 0.0});
   dir.assign(n, {0.0, 0.0, -1.0});
+  prev_dir = dir;
   len.assign(n, 0.0);
   length_sum.assign(n, 0.0);
   assigned.resize(segments.size());
@@ -472,6 +560,7 @@ void SkeletonFitter::Impl::initialise(const HumanObservation& init) {
   }
   length_count = 0;
   init_len = len;
+  prev_dir = dir;
   forward(predicted);
   // Where init has the keypoint, it is the first prediction.
   for (int k = 0; k < K; ++k)
@@ -553,23 +642,38 @@ void SkeletonFitter::Impl::solve(bool covariance) {
     point_blocks.push_back(addChained(new CapsuleCost(*this, s, std::move(pts), weights[ss])));
   }
   std::vector<ceres::ResidualBlockId> prior_blocks;
+  const bool has_floor = std::isfinite(config.floor_z_m);
   for (int k : order) {
     const auto kk = static_cast<std::size_t>(k);
-    if (predicted[kk].allFinite()) {
-      // A keypoint whose capsules hold few points (hidden, or swallowed by a larger
-      // capsule) is held near its last position; a well-seen one moves with its points.
-      const int seen = support(k);
-      const double sigma =
-          seen >= config.min_support_points
-              ? config.temporal_sigma_m
-              : config.hidden_sigma_m + (config.temporal_sigma_m - config.hidden_sigma_m) * seen /
-                                            config.min_support_points;
-      prior_blocks.push_back(addChained(new TemporalCost(*this, k, predicted[kk], sigma)));
-    }
-    if (std::isfinite(config.floor_z_m))
+    const int seen = support(k);
+    if (predicted[kk].allFinite())
+      prior_blocks.push_back(
+          addChained(new TemporalCost(*this, k, predicted[kk], config.temporal_sigma_m)));
+    if (has_floor)
       prior_blocks.push_back(
           addChained(new FloorCost(*this, k, config.floor_z_m, config.floor_sigma_m)));
+    if (has_floor && seen < config.min_support_points &&
+        std::find(soles.begin(), soles.end(), k) != soles.end())
+      prior_blocks.push_back(addChained(
+          new HeightCost(*this, k, config.floor_z_m + config.sole_height_m, config.sole_sigma_m)));
     if (parent[kk] < 0) continue;
+    const int own = boneSupport(k);
+    // (A hidden foot has its own priors, below: the stance of a standing person.)
+    const bool foot = std::any_of(foot_bones.begin(), foot_bones.end(),
+                                  [&](const auto& b) { return b.first == k; });
+    if (own < config.min_support_points && len[kk] > 0.0 && !(foot && has_floor)) {
+      // A bone whose capsule holds few points (hidden, or swallowed by a larger capsule: an
+      // upper arm inside the flank's) keeps its last direction and moves with its parent; a
+      // well-seen one moves with its points.
+      const double sigma =
+          config.hidden_sigma_m +
+          (config.temporal_sigma_m - config.hidden_sigma_m) * own / config.min_support_points;
+      const auto& u = prev_dir[kk];
+      prior_blocks.push_back(
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
+                                       new DirectionPrior{Vec3(u[0], u[1], u[2]), len[kk] / sigma}),
+                                   nullptr, dir[kk].data()));
+    }
     if (adapt_lengths) {
       // Around the initial lengths (a prior that follows the fits would let them wander);
       // the person's lengths become the mean of the fitted ones once adapted.
@@ -590,6 +694,37 @@ void SkeletonFitter::Impl::solve(bool covariance) {
           new ceres::AutoDiffCostFunction<LimitCost, 1, 3, 3>(new LimitCost{
               std::cos(config.joint_limit_deg * M_PI / 180.0), 1.0 / config.limit_sigma}),
           nullptr, dir[static_cast<std::size_t>(pk)].data(), dir[kk].data()));
+    }
+  }
+  // The body's left from this round's hips (or shoulders): horizontal unit, or zero.
+  auto bodyLeft = [&](int right, int left_k) -> Vec3 {
+    if (right < 0 || left_k < 0) return Vec3::Zero();
+    Vec3 l =
+        positions[static_cast<std::size_t>(left_k)] - positions[static_cast<std::size_t>(right)];
+    l.z() = 0.0;
+    return l.norm() > 1e-3 ? Vec3(l.normalized()) : Vec3::Zero();
+  };
+  const Vec3 hips_left = bodyLeft(right_hip, left_hip);
+  // The feet point where the hips face (their horizontal normal, from this round's pose);
+  // a limb without points of its own drifts to rest (the arm hanging inside the flank's
+  // capsule that it most likely is in), at about 5 % of the way per frame.
+  if (!hips_left.isZero()) {
+    const Vec3& left = hips_left;
+    {
+      Mat3 R_world_body;
+      R_world_body << left.cross(Vec3::UnitZ()), left, Vec3::UnitZ();
+      for (const auto& [k, u_body] : rest_bones) {
+        if (boneSupport(k) >= config.min_support_points) continue;
+        prior_blocks.push_back(problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
+                new DirectionPrior{R_world_body * u_body, 1.0 / kRestSigma}),
+            nullptr, dir[static_cast<std::size_t>(k)].data()));
+      }
+      for (const auto& [k, u_body] : foot_bones)
+        prior_blocks.push_back(problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
+                new DirectionPrior{R_world_body * u_body, 1.0 / config.foot_heading_sigma}),
+            nullptr, dir[static_cast<std::size_t>(k)].data()));
     }
   }
   ceres::Solver::Options so;
@@ -651,7 +786,19 @@ void SkeletonFitter::Impl::solve(bool covariance) {
       const int lo = offsetOf(&len[jj]);
       if (lo >= 0) Jk.col(lo) = Vec3(dir[jj][0], dir[jj][1], dir[jj][2]);
     }
-    const Mat3 cov = scale * Jk * cov_theta * Jk.transpose();
+    Mat3 cov = scale * Jk * cov_theta * Jk.transpose();
+    // What (JᵀJ)⁻¹ does not hold: the association and the capsules' shape err alike for all
+    // of a keypoint's points, so the keypoint is known no better than their scatter about
+    // the surface (the fit's RMS residual, per axis); and a bone without points of its own
+    // is held by priors, not measured: its end may lie anywhere in the anatomical cone about
+    // its last direction (kHiddenSpread of its length per axis), down the chain.
+    double extra = 0.25 * rms * rms;
+    for (int j : path[kk]) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (boneSupport(j) < config.min_support_points)
+        extra += (kHiddenSpread * len[jj]) * (kHiddenSpread * len[jj]);
+    }
+    cov += extra * Mat3::Identity();
     out.set(k, positions[kk], 0.5 * (cov + cov.transpose()),
             std::min(1.0, static_cast<double>(support(k)) / config.min_support_points),
             KeypointSource::kFitted, 0);
@@ -666,7 +813,8 @@ SkeletonFitter::SkeletonFitter(const geometry::Skeleton& skeleton, SkeletonFitte
       !(c.temporal_sigma_m > 0.0) || !(c.length_sigma_m > 0.0) || !(c.symmetry_sigma_m > 0.0) ||
       !(c.hidden_sigma_m > 0.0) || c.min_support_points < 1 || c.length_frames < 0 ||
       !(c.joint_limit_deg > 0.0 && c.joint_limit_deg <= 180.0) || !(c.limit_sigma > 0.0) ||
-      std::isnan(c.floor_z_m) || !(c.floor_sigma_m > 0.0)) {
+      std::isnan(c.floor_z_m) || !(c.floor_sigma_m > 0.0) || !std::isfinite(c.sole_height_m) ||
+      !(c.sole_sigma_m > 0.0) || !(c.foot_heading_sigma > 0.0)) {
     throw std::invalid_argument("SkeletonFitter: invalid SkeletonFitterConfig");
   }
   impl_->build();
@@ -697,6 +845,7 @@ void SkeletonFitter::reseat(const HumanObservation& pose) {
     m.dir[kk] = {u.x(), u.y(), u.z()};
   }
   m.forward(m.prev);  // the next fit starts from, and is held near, the reseated pose
+  m.prev_dir = m.dir;
   m.has_prev2 = false;
 }
 
@@ -763,6 +912,7 @@ const HumanObservation& SkeletonFitter::fit(const std::vector<Vec3>& points_worl
   m.prev2 = m.prev;
   m.has_prev2 = !m.prev.empty();
   m.prev = m.positions;
+  m.prev_dir = m.dir;
   m.out.selection_reason = "skeleton fit";
   return m.out;
 }

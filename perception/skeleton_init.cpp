@@ -1,5 +1,7 @@
 #include "sepmon/perception/skeleton_init.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -42,6 +44,10 @@ int indexOf(const geometry::Skeleton& s, const char* name) {
 }
 
 constexpr double kDeg = M_PI / 180.0;
+// Limb placements whose robust RMS lies within this of the best are a tie: the pairs of
+// placements of a limb without points of its own differ by 0.1-0.2 mm (approach_and_reach, an
+// arm hanging inside the flank), a limb with ~50 points of its own moved off them by > 1 mm.
+constexpr double kTieRms_m = 0.3e-3;
 
 }  // namespace
 
@@ -122,7 +128,8 @@ double SkeletonInitialiser::robustRms(const HumanObservation& pose) {
 
 double SkeletonInitialiser::score(const HumanObservation& fit, int* violations) {
   // Anatomical cues relative to the fit's own facing (left = L - R shoulders, forward =
-  // left × up): toes ahead of the heels, the nose ahead of the neck, knees not bent forward.
+  // left × up): toes ahead of the heels, the nose ahead of the neck, knees not bent forward,
+  // and, when the person is known to walk, the direction of travel ahead.
   *violations = 0;
   auto p = [&](const char* name, Vec3* out) {
     const int k = indexOf(skeleton_, name);
@@ -147,6 +154,8 @@ double SkeletonInitialiser::score(const HumanObservation& fit, int* violations) 
         ++*violations;
     }
     if (p("Neck", &a) && p("Nose", &b) && (b - a).dot(fwd) < -kTol) ++*violations;
+    // A walking person faces the way it walks.
+    if (heading_hint_ != nullptr && fwd.head<2>().dot(*heading_hint_) < 0.0) ++*violations;
   }
   return robustRms(fit) + config_.cue_penalty_m * *violations;
 }
@@ -204,8 +213,9 @@ void SkeletonInitialiser::searchLimbs(double yaw, HumanObservation& h, unsigned 
     const double l2 =
         (h.p_world[static_cast<std::size_t>(e)] - h.p_world[static_cast<std::size_t>(m)]).norm();
     const double cap2 = config_.residual_cap_m * config_.residual_cap_m;
-    double best = std::numeric_limits<double>::infinity();
-    std::vector<Vec3> best_p;
+    // Every placement's capped sum of squares, then the one nearest the relaxed pose among
+    // those the points cannot tell from the best.
+    candidates_.clear();
     std::vector<Vec3> trial = h.p_world;
     for (double swing = -45.0; swing <= 90.0 + 1e-9; swing += 15.0) {
       for (double bend : {0.0, 25.0, 50.0, 75.0}) {
@@ -238,17 +248,33 @@ void SkeletonInitialiser::searchLimbs(double yaw, HumanObservation& h, unsigned 
                        cap.radius);
           ss += std::min(d * d, cap2);
         }
-        if (ss < best) {
-          best = ss;
-          best_p.clear();
-          for (int k : moved) best_p.push_back(trial[static_cast<std::size_t>(k)]);
-        }
+        candidates_.push_back({ss, swing, bend});
       }
     }
-    for (std::size_t i = 0; i < moved.size(); ++i) {
-      h.p_world[static_cast<std::size_t>(moved[i])] = best_p[i];
-      trial[static_cast<std::size_t>(moved[i])] = best_p[i];
+    // A limb without points of its own (an arm hanging inside the flank's capsule, a foot in
+    // the floor's band) scores nearly the same wherever it is placed in free space; a limb
+    // in free space would have been seen, one inside the body or at rest would not. Among
+    // the placements within kTieRms_m of robust RMS of the best, the relaxed one wins:
+    // the smallest swing and bend.
+    const auto n = static_cast<double>(points_.size());
+    double best_ss = std::numeric_limits<double>::infinity();
+    for (const auto& c : candidates_) best_ss = std::min(best_ss, c.ss);
+    const double rms = std::sqrt(best_ss / n);
+    const double tie_ss = n * ((rms + kTieRms_m) * (rms + kTieRms_m) - rms * rms);
+    const LimbCandidate* chosen = nullptr;
+    for (const auto& c : candidates_) {
+      if (c.ss > best_ss + tie_ss) continue;
+      if (chosen == nullptr || std::abs(c.swing) + c.bend < std::abs(chosen->swing) + chosen->bend)
+        chosen = &c;
     }
+    const double a1 = chosen->swing * kDeg;
+    const double a2 = (chosen->swing + (limb.knee ? -chosen->bend : chosen->bend)) * kDeg;
+    const Vec3 mid = root + l1 * (std::sin(a1) * fwd - std::cos(a1) * up);
+    const Vec3 end = mid + l2 * (std::sin(a2) * fwd - std::cos(a2) * up);
+    h.p_world[static_cast<std::size_t>(m)] = mid;
+    h.p_world[static_cast<std::size_t>(e)] = end;
+    for (std::size_t f = 0; f < followers.size(); ++f)
+      h.p_world[static_cast<std::size_t>(followers[f])] = end + offsets[f];
   }
 }
 
@@ -292,8 +318,18 @@ bool SkeletonInitialiser::refineLimbs(const std::vector<Vec3>& points_world, uns
   return true;
 }
 
-bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
-                                     SkeletonInitResult& out) {
+bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out,
+                                     const Vec2* travel) {
+  Vec2 hint = Vec2::Zero();
+  if (travel != nullptr && travel->norm() > 0.0) hint = travel->normalized();
+  heading_hint_ = hint.isZero() ? nullptr : &hint;
+  const bool ok = initialiseFrom(points_world, out);
+  heading_hint_ = nullptr;
+  return ok;
+}
+
+bool SkeletonInitialiser::initialiseFrom(const std::vector<Vec3>& points_world,
+                                         SkeletonInitResult& out) {
   const SkeletonInitConfig& c = config_;
   out.hypotheses = 0;
   subsample(points_world);
@@ -342,6 +378,19 @@ bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
   }
   mean /= n;
   const Vec3 floor_point(mean.x(), mean.y(), c.floor_z_m);
+  // The trunk band's horizontal spread is widest across the shoulders (breadth 0.26 H against
+  // a depth of 0.15 H, Winter's table), whatever the arms do: its principal axis is the
+  // body's left-right axis, a heading up to the facing sign.
+  Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+  for (const Vec3& x : points_) {
+    const double h = (x.z() - c.floor_z_m) / H;
+    if (h < 0.50 || h > 0.85) continue;
+    const Vec2 d = x.head<2>() - mean;
+    spread += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> axes(spread);
+  const Vec2 across = axes.eigenvectors().col(1);                // the largest eigenvalue's
+  const double trunk_yaw = std::atan2(-across.x(), across.y());  // forward = left × up
   // Heading, coarse: the standing pose turned in yaw steps, scored as it stands (the trunk's
   // breadth decides the axis). The best few distinct headings go on, each in both facings
   // (the facing sign is barely visible rigidly).
@@ -352,7 +401,7 @@ bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world,
     rigid.emplace_back(robustRms(hypothesis_), yaw);
   }
   std::sort(rigid.begin(), rigid.end());
-  std::vector<double> headings;
+  std::vector<double> headings{trunk_yaw};
   for (const auto& [score_m, yaw] : rigid) {
     bool distinct = true;
     for (double h : headings) {

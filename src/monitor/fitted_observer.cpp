@@ -17,9 +17,65 @@ constexpr double kAttachMargin_m = 0.10;
 constexpr double kLostSupport = 0.2;
 // The tracked person's cluster this many times the points of the initialising frame: re-init.
 constexpr double kRegrowth = 1.5;
+// The person walks when its cluster's centroid has moved more than kWalk_m over the last
+// kTravelFrames frames (0.1 m in 1/3 s at 30 fps: 0.3 m/s, a slow walk is 0.8-1.4 m/s).
+constexpr std::size_t kTravelFrames = 10;
+constexpr double kWalk_m = 0.1;
+// A fit that faces away from the direction of travel for this many frames is started again.
+constexpr int kOpposedFrames = 5;
 perception::SkeletonFitterConfig withFloor(perception::SkeletonFitterConfig c, double floor_z) {
   c.floor_z_m = floor_z;
   return c;
+}
+
+// A limb is re-placed only where that explains the points better by this much robust RMS:
+// about one standard error of the RMS itself over the initialiser's 1500 scored points
+// (25 mm / sqrt(2 * 1500) = 0.46 mm). A hanging arm inside the flank's capsule, or a foot in
+// the floor's band, has no points of its own, and every placement of it scores within
+// 0.2 mm of every other.
+constexpr double kReplaceGain_m = 0.5e-3;
+// Whether the limb's last bone (mid -> end), continued by a hand's length, comes within the
+// hand's radius of the region the robot self-filter empties: its points may have been removed
+// with the robot's, so the missing support is no evidence that the limb has moved.
+constexpr double kLimbReach_m = 0.16;   // a hand past the wrist (the body model's extension)
+constexpr double kLimbMargin_m = 0.06;  // a hand's or shank's radius, rounded up
+bool nearRobot(const perception::HumanObservation& pose, int mid, int end,
+               const perception::RobotSelfFilter* robot) {
+  if (robot == nullptr || mid < 0 || !pose.valid[static_cast<std::size_t>(mid)]) return false;
+  const Vec3& a = pose.p_world[static_cast<std::size_t>(mid)];
+  const Vec3& b = pose.p_world[static_cast<std::size_t>(end)];
+  const double bone = (b - a).norm();
+  if (!(bone > 1e-6)) return false;
+  const Vec3 u = (b - a) / bone;
+  const perception::LinkPointDistance& links = robot->links();
+  const double reach = robot->config().padding + kLimbMargin_m;
+  constexpr int kSamples = 8;
+  for (int i = 0; i <= kSamples; ++i) {
+    const Vec3 p = a + (bone + kLimbReach_m) * (static_cast<double>(i) / kSamples) * u;
+    for (std::size_t k = 0; k < links.linkCount(); ++k)
+      if (links.capsuleDistance(k, p) <= reach) return true;
+  }
+  return false;
+}
+
+// The pose's horizontal forward (hips' left × up, not normalised); false without hips.
+bool forward(const perception::HumanObservation& pose, Vec2& out) {
+  const auto& names = geometry::Skeleton::get(pose.model).keypointNames();
+  const auto r = std::find(names.begin(), names.end(), "RHip");
+  const auto l = std::find(names.begin(), names.end(), "LHip");
+  if (r == names.end() || l == names.end()) return false;
+  const auto kr = static_cast<std::size_t>(r - names.begin());
+  const auto kl = static_cast<std::size_t>(l - names.begin());
+  if (!pose.valid[kr] || !pose.valid[kl]) return false;
+  const Vec3 left = pose.p_world[kl] - pose.p_world[kr];
+  out = Vec2(left.y(), -left.x());
+  return out.norm() > 1e-6;
+}
+
+// Whether the pose faces against `travel` (horizontal unit).
+bool facesAway(const perception::HumanObservation& pose, const Vec2& travel) {
+  Vec2 f;
+  return forward(pose, f) && f.dot(travel) < 0.0;
 }
 
 }  // namespace
@@ -41,13 +97,32 @@ FittedObserver::FittedObserver(const geometry::Skeleton& skeleton, const Monitor
       max_points_(config.fitter.max_points) {
   // Limb ends in SkeletonInitialiser's limb order (right arm, left arm, right leg, left leg).
   const auto& names = skeleton.keypointNames();
-  for (const char* name : {"RWrist", "LWrist", "RAnkle", "LAnkle"}) {
+  auto index = [&](const char* name) {
     const auto it = std::find(names.begin(), names.end(), name);
-    limb_ends_.push_back(it == names.end() ? -1 : static_cast<int>(it - names.begin()));
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  };
+  for (const auto& [mid, end] : {std::pair{"RElbow", "RWrist"}, std::pair{"LElbow", "LWrist"},
+                                 std::pair{"RKnee", "RAnkle"}, std::pair{"LKnee", "LAnkle"}}) {
+    limb_mids_.push_back(index(mid));
+    limb_ends_.push_back(index(end));
   }
 }
 
-void FittedObserver::reset() { fitter_.reset(); }
+void FittedObserver::reset() {
+  fitter_.reset();
+  centroid_count_ = 0;
+  opposed_frames_ = 0;
+}
+
+bool FittedObserver::travel(Vec2& direction) const {
+  if (centroid_count_ < kTravelFrames) return false;
+  const Vec3& now = centroids_[(centroid_count_ - 1) % kTravelFrames];
+  const Vec3& then = centroids_[centroid_count_ % kTravelFrames];  // kTravelFrames - 1 ago
+  const Vec2 d = (now - then).head<2>();
+  if (d.norm() < kWalk_m) return false;
+  direction = d.normalized();
+  return true;
+}
 
 int FittedObserver::chooseCluster(const perception::ClusterResult& clusters) const {
   if (!fitter_.initialised()) return clusters.largestPerson();
@@ -64,7 +139,8 @@ int FittedObserver::chooseCluster(const perception::ClusterResult& clusters) con
 
 void FittedObserver::observe(const perception::PointCloud& foreground,
                              const perception::ClusterResult& clusters,
-                             perception::HumanObservation& out, std::vector<std::string>& faults) {
+                             perception::HumanObservation& out, std::vector<std::string>& faults,
+                             const perception::RobotSelfFilter* robot) {
   const auto t0 = std::chrono::steady_clock::now();
   out.reset(skeleton_.model(), skeleton_.numKeypoints());
   const int person = chooseCluster(clusters);
@@ -72,10 +148,15 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     out.selection_reason = fitter_.initialised()
                                ? "fitted: the tracked person's cluster vanished (fit reset)"
                                : "fitted: no person cluster in the cloud";
-    fitter_.reset();
+    reset();
     fit_ms_ = 0.0;
     return;
   }
+  if (centroids_.size() != kTravelFrames) centroids_.assign(kTravelFrames, Vec3::Zero());
+  centroids_[centroid_count_++ % kTravelFrames] =
+      clusters.clusters[static_cast<std::size_t>(person)].centroid;
+  Vec2 walking_to = Vec2::Zero();
+  const bool walking = travel(walking_to);
   // The person's points: its cluster and the small clusters touching its box.
   const perception::Cluster& pc = clusters.clusters[static_cast<std::size_t>(person)];
   points_.clear();
@@ -100,7 +181,10 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
                              std::to_string(points_.size()) + " points";
     init_points_ = points_.size();
     fit = &fitter_.fit(points_);
-    if (init_.initialise(points_, init_result_)) {
+    // Front and back score alike: without travel, the new init keeps the tracked facing.
+    Vec2 facing = walking_to;
+    const bool hint = walking || forward(*fit, facing);
+    if (init_.initialise(points_, init_result_, hint ? &facing : nullptr)) {
       const double tracked = init_.score(points_, *fit);
       char cmp[96];
       std::snprintf(cmp, sizeof cmp, " (score %.1f mm against the tracked %.1f mm)",
@@ -115,7 +199,7 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     }
   }
   if (!fitter_.initialised()) {
-    if (!init_.initialise(points_, init_result_)) {
+    if (!init_.initialise(points_, init_result_, walking ? &walking_to : nullptr)) {
       out.selection_reason = "fitted: " + init_result_.description;
       fit_ms_ =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -151,11 +235,13 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
   for (std::size_t l = 0; l < limb_ends_.size(); ++l) {
     const int k = limb_ends_[l];
     if (k >= 0 && fit->valid[static_cast<std::size_t>(k)] &&
-        fit->confidence[static_cast<std::size_t>(k)] < kLostSupport)
+        fit->confidence[static_cast<std::size_t>(k)] < kLostSupport &&
+        !nearRobot(*fit, limb_mids_[l], k, robot))
       lost |= 1u << l;
   }
   refit_ = *fit;
-  if (lost != 0 && init_.refineLimbs(points_, lost, refit_)) {
+  if (lost != 0 && init_.refineLimbs(points_, lost, refit_) &&
+      init_.score(points_, refit_) < init_.score(points_, *fit) - kReplaceGain_m) {
     fitter_.reseat(refit_);
     out = fitter_.fit(points_);
     fit_ms_ =
@@ -163,6 +249,17 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     how += "; limbs re-placed";
   } else {
     out = *fit;
+  }
+  // Front and back are nearly the same surface: a fit facing away from where the person
+  // walks has the wrong facing, and the next frame starts again from the cloud.
+  if (walking && facesAway(out, walking_to)) {
+    if (++opposed_frames_ >= kOpposedFrames) {
+      fitter_.reset();
+      opposed_frames_ = 0;
+      how += "; faces away from the direction of travel: fit reset";
+    }
+  } else {
+    opposed_frames_ = 0;
   }
   out.person_index = person;
   char buf[160];

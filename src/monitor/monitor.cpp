@@ -291,7 +291,7 @@ void Monitor::Impl::process(const FrameInput& input, FrameRecord& out) {
         clusterer.extract(foreground, clusters);
         if (fit_keypoints) {
           const Clock::time_point t_fit = Clock::now();
-          fitted.observe(foreground, clusters, observation, perception_faults);
+          fitted.observe(foreground, clusters, observation, perception_faults, &self_filter);
           geometry::buildHumanCapsules(skeleton, observation.p_world, observation.valid, capsules);
           fit_ms = msSince(t_fit);
           times.keypoints += fit_ms;

@@ -163,13 +163,16 @@ TEST(ReplayCliTest, TracksTheSimulatedPersonFromTheCloudAlone) {
       "keypoint stage %.1f ms median (in-process)\n",
       1e3 * mpjpe, n_err, n_frames, 1e3 * worst_frame, 100.0 * inside / n_err, median(fit_ms),
       median(keypoint_ms));
-  // Issue 6 asks for <= 5 cm. Measured here: 103 mm over all fitted frames: 110–200 mm while
-  // the person is seen in part (frames 32–48, inside its learned background), 34–53 mm after
-  // the whole-body re-initialisation (frames 49–60), up to 160 mm when a foot is lost during
-  // the reach, 75–100 mm after it is re-placed (docs/keypoints.md, "Skeleton fitter"). Not
-  // met yet: this bound only guards against regressions (a lost or left/right-swapped fit is
-  // 300–450 mm); it is not the issue's criterion.
-  EXPECT_LE(mpjpe, 0.15);
+  // Issue 6 asks for <= 5 cm. Measured here (2026-12-14): 54 mm over the 58 fitted frames,
+  // was 103 mm. The error is in the walk-in: 81 mm on frames 32-48 (the person seen in part,
+  // inside the background learned with it), 62 mm on 49-59; standing and reaching it is 37 mm
+  // (frames 60-89, worst 59 mm) and 31 mm (90-149 of a longer run; docs/keypoints.md). Not met yet: the bound guards against
+  // the failures the fitter had, a facing flipped front to back or an arm left in the air
+  // (each > 100 mm on a third of the frames or more: > 75 mm).
+  EXPECT_LE(mpjpe, 0.075);
+  // The covariances hold the errors (the issue's band for keypoint covariances, 90-99 %):
+  // before the hidden bones' spread and the residual floor were added they held 44 %.
+  EXPECT_GE(static_cast<double>(inside) / n_err, 0.90);
   fs::remove_all(dir);
 }
 

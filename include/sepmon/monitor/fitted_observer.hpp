@@ -12,6 +12,7 @@
 #include "sepmon/monitor/monitor_config.hpp"
 #include "sepmon/perception/human_clusters.hpp"
 #include "sepmon/perception/keypoints.hpp"
+#include "sepmon/perception/robot_self_filter.hpp"
 #include "sepmon/perception/skeleton_fitter.hpp"
 #include "sepmon/perception/skeleton_init.hpp"
 
@@ -29,9 +30,12 @@ class FittedObserver {
   /// The person's keypoints of this frame into `out` (all invalid when there is no fit; the
   /// reason in out.selection_reason and, for a lost fit, a line in `faults`). `foreground`
   /// is the cloud `clusters` was extracted from (its labels index it). Source kFitted, the
-  /// fitter's residual-based covariance.
+  /// fitter's residual-based covariance. `robot` (optional) is the self-filter that removed
+  /// the points near the robot this frame: a limb whose end reaches into its region has lost
+  /// its points there, not moved, and is not searched again.
   void observe(const perception::PointCloud& foreground, const perception::ClusterResult& clusters,
-               perception::HumanObservation& out, std::vector<std::string>& faults);
+               perception::HumanObservation& out, std::vector<std::string>& faults,
+               const perception::RobotSelfFilter* robot = nullptr);
   /// Forget the person (e.g. a gap in the frames); the next frame initialises from the cloud.
   void reset();
   bool tracking() const { return fitter_.initialised(); }
@@ -52,7 +56,13 @@ class FittedObserver {
   double fit_ms_ = 0.0;
   std::vector<Vec3> points_;  // workspace: the person's points
   perception::SkeletonInitResult init_result_;
+  // The person cluster's centroid in the last frames (a ring), for its direction of travel.
+  std::vector<Vec3> centroids_;
+  std::size_t centroid_count_ = 0;
+  int opposed_frames_ = 0;  // consecutive frames the fit has faced away from the travel
+  bool travel(Vec2& direction) const;
   std::vector<int> limb_ends_;          // wrist and ankle keypoints (-1 when absent)
+  std::vector<int> limb_mids_;          // their elbows and knees
   perception::HumanObservation refit_;  // workspace: a fit with lost limbs re-placed
 };
 

@@ -21,8 +21,9 @@ struct SkeletonFitterConfig {
   double huber_m = 0.02;               // IRLS Huber threshold of the point residuals
   double max_point_distance_m = 0.10;  // points farther from every surface are not the body's
   double temporal_sigma_m = 0.05;      // prior: a keypoint near its last position (per axis)
-  double hidden_sigma_m = 0.01;        // ... when its capsules hold no points, growing to
-  int min_support_points = 30;         // temporal_sigma_m at this many points
+  double hidden_sigma_m = 0.01;        // a bone whose end's capsules hold no points keeps its
+  int min_support_points = 30;         // last direction (sigma at its end), growing to
+                                       // temporal_sigma_m at this many points
   double length_sigma_m = 0.03;        // prior: a bone near its initial length
   double symmetry_sigma_m = 0.01;      // prior: left and right bones equally long
   int length_frames = 30;              // lengths adapt for this many frames, then stay fixed
@@ -31,6 +32,16 @@ struct SkeletonFitterConfig {
   bool constant_velocity = true;       // predict from the last two frames
   double floor_z_m = -std::numeric_limits<double>::infinity();  // no keypoint below (world z)
   double floor_sigma_m = 0.01;  // penalty scale of a keypoint below the floor
+  // Feet (heel and big toe keypoints, where the skeleton has them), with a finite floor_z_m:
+  // a sole keypoint without points of its own is in stance on the floor, at sole_height_m
+  // above it (BODY_25's heel and toe keypoints lie on the sole) with sole_sigma_m; the
+  // swing foot of a walker rises 0.1-0.2 m and is then seen above the floor's noise band.
+  double sole_height_m = 0.01;
+  double sole_sigma_m = 0.03;
+  // A foot points where the body faces (the horizontal normal of the hip line): the sine of
+  // the angle between them has this sigma (natural toe-out is 5-15 deg); the heel lies
+  // behind the ankle and the toe in front of the heel.
+  double foot_heading_sigma = 0.35;
 };
 
 /// Fits the body model frame by frame. Build once per person; fit() per frame.

@@ -61,7 +61,10 @@ class SkeletonInitialiser {
   /// Initialises from `points_world` (one person's points, world frame, z up). Returns false
   /// (and says why in out.description) when the points cannot be a standing person: too few,
   /// too low or too high.
-  bool initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out);
+  /// `travel` (optional): the person's horizontal direction of travel, when it is known to
+  /// walk; a hypothesis facing away from it counts one violated cue.
+  bool initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out,
+                  const Vec2* travel = nullptr);
 
   /// Limbs for refineLimbs(): bit i = right arm, left arm, right leg, left leg.
   static constexpr unsigned kRightArm = 1, kLeftArm = 2, kRightLeg = 4, kLeftLeg = 8;
@@ -84,12 +87,18 @@ class SkeletonInitialiser {
   void searchLimbs(double yaw, HumanObservation& pose, unsigned limb_mask);
   void subsample(const std::vector<Vec3>& points_world);
   double score(const HumanObservation& fit, int* violations);
+  bool initialiseFrom(const std::vector<Vec3>& points_world, SkeletonInitResult& out);
+  const Vec2* heading_hint_ = nullptr;  // initialise()'s travel direction (unit), if any
   geometry::Skeleton skeleton_;
   SkeletonInitConfig config_;
   SkeletonFitter fitter_;
   std::vector<Vec3> points_;  // subsample
   std::vector<double> base_;  // per point: distance to the body without the limb searched
   std::vector<geometry::Capsule> limb_caps_;
+  struct LimbCandidate {
+    double ss, swing, bend;  // capped sum of squares; the placement (deg)
+  };
+  std::vector<LimbCandidate> candidates_;
   HumanObservation hypothesis_;
   geometry::HumanCapsules capsules_;
 };

@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "sepmon/perception/skeleton_init.hpp"
 #include "surface_points_support.hpp"
 
 namespace sepmon::perception {
@@ -134,6 +135,54 @@ TEST(SkeletonFitterTest, KeepsKeypointsAboveTheFloorAndReseatsKeepingBoneLengths
   const HumanObservation& again = fitter.fit(points);
   const std::size_t mid = 8;
   EXPECT_GT(again.p_world[mid].x(), fit.p_world[mid].x() + 0.2);
+}
+
+TEST(SkeletonFitterTest, FeetInTheFloorsBandStandOnItWhereTheHipsFace) {
+  // The background removal takes the floor's noise band with the feet in it (7-9 cm at 3 m,
+  // docs/perception.md): here every point below 0.12 m is gone. Each foot starts wrong,
+  // raised 4 cm and turned 60 deg about its ankle (its capsule, 6 cm in radius, stays below the
+  // cut). With no points of their own, the feet go where a standing person's are: the heel and toe
+  // keypoints on the floor (sole_height_m 1 cm above it, sigma 3 cm), the foot along the hips'
+  // forward. Without those priors a hidden foot keeps its start.
+  std::vector<Camera> rig = testing::twoCameraRig();
+  rig[1] = testing::lookAtCamera("cam1", Vec3(-1.6, 2.3, 1.7), Vec3(0.0, 0.2, 1.0));
+  std::mt19937 rng(11);
+  const double yaw = 30.0 * M_PI / 180.0;
+  HumanObservation stand;
+  standingPose(body25(), 1.75, Vec3(0.0, 0.2, 0.0), yaw, 0.0, stand);
+  const std::vector<Vec3>& truth = stand.p_world;
+  std::vector<Vec3> points;
+  for (const Vec3& p : visibleSurfacePoints(rig, truth, 3, rng))
+    if (p.z() > 0.12) points.push_back(p);
+  const auto& names = body25().keypointNames();
+  auto index = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  HumanObservation init = stand;
+  const Mat3 turn = Eigen::AngleAxisd(M_PI / 3.0, Vec3::UnitZ()).toRotationMatrix();
+  for (const char* side : {"R", "L"}) {
+    const Vec3 ankle = truth[index((std::string(side) + "Ankle").c_str())];
+    for (const char* end : {"Heel", "BigToe"}) {
+      const std::size_t k = index((std::string(side) + end).c_str());
+      init.p_world[k] = ankle + turn * (truth[k] - ankle) + Vec3(0.0, 0.0, 0.04);
+    }
+  }
+  SkeletonFitterConfig config;
+  config.floor_z_m = 0.0;
+  SkeletonFitter fitter(body25(), config);
+  const HumanObservation* fit = nullptr;
+  for (int f = 0; f < 10; ++f) fit = &fitter.fit(points, f == 0 ? &init : nullptr);
+  const Vec2 forward(std::cos(yaw), std::sin(yaw));
+  for (const char* side : {"R", "L"}) {
+    const std::size_t heel = index((std::string(side) + "Heel").c_str());
+    const std::size_t toe = index((std::string(side) + "BigToe").c_str());
+    // Within 2 cm of the true height (the prior's mean is 1.25 mm from it; the start was
+    // 4 cm off), and within 15 deg of the hips' forward (the truth's toe-out is 4 deg).
+    EXPECT_NEAR(fit->p_world[heel].z(), truth[heel].z(), 0.02) << side;
+    EXPECT_NEAR(fit->p_world[toe].z(), truth[toe].z(), 0.02) << side;
+    const Vec2 foot = (fit->p_world[toe] - fit->p_world[heel]).head<2>().normalized();
+    EXPECT_GT(foot.dot(forward), std::cos(15.0 * M_PI / 180.0)) << side;
+  }
 }
 
 }  // namespace
