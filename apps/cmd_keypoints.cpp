@@ -1,9 +1,10 @@
-// `sepmon keypoints REC [--out FILE] [--config FILE] [--source auto|openpose2d|openpose3d]
+// `sepmon keypoints REC [--out FILE] [--config FILE] [--source auto|openpose2d|openpose3d|fitted]
 // [--frames N] [--zone-radius R] [--independent-depth-noise]`: the per-frame 3D keypoints of
 // the person of interest (world frame, m) with their Type A covariances, and Type B /
 // combined covariances once the conservation estimator is reliable, as JSON Lines
 // (docs/formats.md, ## sepmon keypoints output). The keypoints are the monitor's own: the
-// same reader (RecordingSource), observer (HumanObserver) and Type B estimator and config.
+// same reader (RecordingSource), observer (HumanObserver) and Type B estimator and config;
+// without OpenPose input, the monitor's skeleton fitter (keypoints_fitted.cpp).
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -11,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "keypoints_fitted.hpp"
+#include "keypoints_json.hpp"
 #include "sepmon/common/error.hpp"
 #include "sepmon/io/recording.hpp"
 #include "sepmon/monitor/human_observer.hpp"
@@ -36,73 +39,14 @@ struct KeypointsArgs {
   bool correlated_depth = true;
 };
 
-// Throws when no frame has any OpenPose output: the skeleton fitter on the fused cloud is the
-// only source left, and it is not available here (docs/formats.md says why).
-void requireKeypointSource(const io::Recording& rec) {
+// Whether any frame has OpenPose output (2D of any camera, or 3D).
+bool hasOpenPose(const io::Recording& rec) {
   for (std::size_t i = 0; i < rec.numFrames(); ++i) {
-    if (rec.keypoints3dPath(i)) return;
+    if (rec.keypoints3dPath(i)) return true;
     for (std::size_t c = 0; c < rec.rig().cameras.size(); ++c)
-      if (rec.openPosePath(i, static_cast<int>(c))) return;
+      if (rec.openPosePath(i, static_cast<int>(c))) return true;
   }
-  throw InputError(
-      "no keypoint source: no cameras/<cam>/openpose/ or keypoints3d/ files (the skeleton "
-      "fitter on the fused cloud is not available in `sepmon keypoints`)",
-      rec.dir());
-}
-
-nlohmann::json matrixJson(const Mat3& c) {
-  return {{c(0, 0), c(0, 1), c(0, 2)}, {c(1, 0), c(1, 1), c(1, 2)}, {c(2, 0), c(2, 1), c(2, 2)}};
-}
-
-nlohmann::json keypointsJson(const geometry::Skeleton& skeleton,
-                             const perception::HumanObservation& h,
-                             const perception::ConservationReport& typeB) {
-  nlohmann::json list = nlohmann::json::array();
-  for (int k = 0; k < skeleton.numKeypoints(); ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    nlohmann::json j;
-    j["name"] = skeleton.keypointNames()[kk];
-    j["valid"] = static_cast<bool>(h.valid[kk]);
-    if (h.valid[kk]) {
-      const Vec3& p = h.p_world[kk];
-      j["p"] = {p.x(), p.y(), p.z()};
-      j["cov"] = matrixJson(h.cov[kk]);
-      if (kk < typeB.sigma_known.size() && typeB.sigma_known[kk]) {
-        j["sigma_b"] = typeB.sigma_m[kk];
-        j["cov_combined"] = matrixJson(perception::propagatedCovariance(h.cov[kk], typeB, k));
-      }
-      j["confidence"] = h.confidence[kk];
-      j["source"] = perception::toString(h.source[kk]);
-      j["views"] = h.views[kk];
-    }
-    list.push_back(std::move(j));
-  }
-  return list;
-}
-
-nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
-                            const perception::HumanObservation& h,
-                            const perception::ConservationReport& typeB) {
-  nlohmann::json list = nlohmann::json::array();
-  for (const perception::SegmentUncertainty& u : typeB.pairs) {
-    if (u.segment < 0 || u.samples < 2) continue;
-    const geometry::Segment& seg = skeleton.segments()[static_cast<std::size_t>(u.segment)];
-    nlohmann::json j = {{"name", seg.name},
-                        {"samples", u.samples},
-                        {"mean_length", u.mean_length_m},
-                        {"u", u.u_m},
-                        {"u_rel", u.u_rel},
-                        {"u_type_a", u.u_type_a_m},
-                        {"u_excess", u.u_excess_m},
-                        {"reliable", u.reliable},
-                        {"jump", u.jump}};
-    if (h.valid[static_cast<std::size_t>(seg.a)] && h.valid[static_cast<std::size_t>(seg.b)])
-      j["length"] =
-          (h.p_world[static_cast<std::size_t>(seg.a)] - h.p_world[static_cast<std::size_t>(seg.b)])
-              .norm();
-    list.push_back(std::move(j));
-  }
-  return list;
+  return false;
 }
 
 // Which input the observer uses for this frame (the HumanObserver's rule).
@@ -142,13 +86,18 @@ int runKeypoints(const KeypointsArgs& args) {
       mc.keypoint_source = monitor::KeypointSourceKind::kOpenPose2d;
     else if (args.source == "openpose3d")
       mc.keypoint_source = monitor::KeypointSourceKind::kOpenPose3d;
+    else if (args.source == "fitted")
+      mc.keypoint_source = monitor::KeypointSourceKind::kFitted;
     else
-      throw InputError("expected auto, openpose2d or openpose3d, got '" + args.source + "'", "", -1,
-                       "--source");
+      throw InputError("expected auto, openpose2d, openpose3d or fitted, got '" + args.source + "'",
+                       "", -1, "--source");
   }
   if (!args.correlated_depth) mc.lifting.correlated_depth_noise = false;  // the flag wins
   const io::Recording rec = io::Recording::open(args.recording);
-  requireKeypointSource(rec);
+  // Without any OpenPose output the fused cloud is the source: the skeleton fitter, run by the
+  // monitor itself (a recording's depth images, or a PCD sequence's clouds).
+  if (mc.keypoint_source == monitor::KeypointSourceKind::kFitted || !hasOpenPose(rec))
+    return runFittedKeypoints(args.recording, rec, mc, args.out, args.frames);
   const io::Rig& rig = rec.rig();
   if (args.zone_radius > 0) {
     mc.tracker.zone.use_base_distance = true;
@@ -249,8 +198,9 @@ const Registration registration{{
                      "monitor configuration YAML (its keypoints: and tracker settings)");
       sub.add_option("--source", args->source,
                      "auto (2D lifted with depth where a camera has depth, else OpenPose 3D "
-                     "files, else 2D) | openpose2d | "
-                     "openpose3d (default: the configuration's keypoints.source)");
+                     "files, else 2D; without any OpenPose file the skeleton fitter on the "
+                     "cloud) | openpose2d | openpose3d | fitted (default: the configuration's "
+                     "keypoints.source)");
       sub.add_option("--frames,-n", args->frames, "first N frames only (default: all)");
       sub.add_option("--zone-radius", args->zone_radius,
                      "monitored zone: people within R m of the robot base (default: anywhere)");

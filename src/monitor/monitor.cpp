@@ -458,6 +458,10 @@ void Monitor::skip(long frame, double t, const std::string& reason, FrameRecord&
 
 const StageTimes& Monitor::stageTimes() const { return impl_->times; }
 const PmuInput& Monitor::keypoints() const { return impl_->pmu_input; }
+const perception::HumanObservation& Monitor::observation() const { return impl_->observation; }
+const perception::ConservationReport& Monitor::typeB() const {
+  return impl_->conservation.window();
+}
 const MonitorConfig& Monitor::config() const { return impl_->config; }
 bool Monitor::backgroundReady() const { return impl_->background.ready(); }
 void Monitor::saveBackground(const std::string& path) const { impl_->background.save(path); }

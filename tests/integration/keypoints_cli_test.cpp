@@ -18,6 +18,7 @@
 
 #include "cli_support.hpp"
 #include "sepmon/common/types.hpp"
+#include "sepmon/io/rig.hpp"
 #include "sepmon/sim/scenario.hpp"
 #include "sepmon/sim/simulator.hpp"
 
@@ -302,10 +303,28 @@ TEST_F(KeypointsCliTest, BadInputExitsWithCodeTwoNamingTheFile) {
     EXPECT_EQ(names_file, r["frame"].get<long>() == 5) << "frame " << r["frame"];
   }
 
-  // No keypoint source at all: the recording without OpenPose output.
+  // Without OpenPose output the depth images are the source: the monitor's skeleton fitter,
+  // which has nothing to fit while the background is learned (the first 30 frames; the
+  // recording has 24).
   fs::remove_all(bad + "/keypoints3d");
   for (const auto& cam : fs::directory_iterator(bad + "/cameras"))
     fs::remove_all(cam.path() / "openpose");
+  const std::string fitted = *dir_ + "/fitted.jsonl";
+  EXPECT_EQ(run(bad + " --out " + fitted), 0) << stderrText();
+  const std::vector<nlohmann::json> fits = readRecords(fitted);
+  ASSERT_EQ(fits.size(), static_cast<std::size_t>(kFrames));
+  for (const nlohmann::json& r : fits) {
+    EXPECT_EQ(r["source"], "fitted");
+    EXPECT_EQ(r["keypoints_valid"].get<int>(), 0) << "frame " << r["frame"];
+    bool learning = false;
+    for (const auto& f : r["faults"])
+      learning |= f.get<std::string>().find("background model learning") != std::string::npos;
+    EXPECT_TRUE(learning) << "frame " << r["frame"];
+  }
+  // No keypoint source at all: no OpenPose output and no depth cameras.
+  sepmon::io::Rig rig = sepmon::io::readRig(bad + "/rig.yaml");
+  for (auto& cam : rig.cameras) cam.has_depth = false;
+  sepmon::io::writeRig(rig, bad + "/rig.yaml");
   EXPECT_EQ(run(bad), 2);
   EXPECT_NE(stderrText().find("no keypoint source"), std::string::npos) << stderrText();
 }

@@ -97,6 +97,34 @@ TEST(ReplayCliTest, TracksTheSimulatedPersonFromTheCloudAlone) {
       << sepmon::test::readText(out);
   EXPECT_NE(sepmon::test::readText(out).find("coverage"), std::string::npos);
 
+  // `sepmon keypoints` on the sequence: no OpenPose files, so the fitter's keypoints, one record
+  // per frame, the monitor's own (the same frames have keypoints as in the replay).
+  const std::string keypoints = dir + "/keypoints.jsonl";
+  ASSERT_EQ(
+      sepmon::test::runSepmon(
+          "keypoints " + dir + "/pcd --config " + dir + "/monitor.yaml --out " + keypoints, out),
+      0)
+      << sepmon::test::readText(out);
+  {
+    std::ifstream in(keypoints);
+    std::string line;
+    std::size_t i = 0;
+    for (; std::getline(in, line); ++i) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      ASSERT_LT(i, records.size());
+      EXPECT_EQ(j.at("schema"), "sepmon.keypoints/1");
+      EXPECT_EQ(j.at("source"), "fitted");
+      EXPECT_EQ(j.at("frame").get<long>(), records[i].frame);
+      EXPECT_EQ(j.at("keypoints_valid").get<int>(), records[i].keypoints_valid) << "frame " << i;
+      for (const nlohmann::json& k : j.at("keypoints")) {
+        if (k.at("valid").get<bool>()) {
+          EXPECT_EQ(k.at("source"), "fitted");
+        }
+      }
+    }
+    EXPECT_EQ(i, records.size());
+  }
+
   // In-process: the fitted keypoints against the ground truth.
   sepmon::perception::OpenPoseReaderConfig openpose;
   const sepmon::monitor::PcdSource source(dir + "/pcd", openpose);
@@ -166,9 +194,9 @@ TEST(ReplayCliTest, TracksTheSimulatedPersonFromTheCloudAlone) {
   // Issue 6 asks for <= 5 cm. Measured here (2026-12-14): 54 mm over the 58 fitted frames,
   // was 103 mm. The error is in the walk-in: 81 mm on frames 32-48 (the person seen in part,
   // inside the background learned with it), 62 mm on 49-59; standing and reaching it is 37 mm
-  // (frames 60-89, worst 59 mm) and 31 mm (90-149 of a longer run; docs/keypoints.md). Not met yet: the bound guards against
-  // the failures the fitter had, a facing flipped front to back or an arm left in the air
-  // (each > 100 mm on a third of the frames or more: > 75 mm).
+  // (frames 60-89, worst 59 mm) and 31 mm (90-149 of a longer run; docs/keypoints.md). Not met yet:
+  // the bound guards against the failures the fitter had, a facing flipped front to back or an arm
+  // left in the air (each > 100 mm on a third of the frames or more: > 75 mm).
   EXPECT_LE(mpjpe, 0.075);
   // The covariances hold the errors (the issue's band for keypoint covariances, 90-99 %):
   // before the hidden bones' spread and the residual floor were added they held 44 %.

@@ -9,6 +9,8 @@
 #include "sepmon/monitor/frame_input.hpp"
 #include "sepmon/monitor/frame_record.hpp"
 #include "sepmon/monitor/monitor_config.hpp"
+#include "sepmon/perception/conservation_estimator.hpp"
+#include "sepmon/perception/keypoints.hpp"
 
 namespace sepmon::geometry {
 class RobotModel;
@@ -41,6 +43,10 @@ class Monitor {
   /// The last processed frame's keypoints as the PMU took them (world frame, skeleton order):
   /// p (m), valid, cov = Type A + Type B (m²); for displays such as the overlay video.
   const PmuInput& keypoints() const;
+  /// The last processed frame's person as observed (OpenPose or the skeleton fitter; Type A
+  /// covariances) and the Type B estimate it was given, as `sepmon keypoints` writes them.
+  const perception::HumanObservation& observation() const;
+  const perception::ConservationReport& typeB() const;
   const MonitorConfig& config() const;
   /// Whether the static background is learned (or was loaded).
   bool backgroundReady() const;

@@ -1,0 +1,60 @@
+#include "keypoints_json.hpp"
+
+namespace sepmon::app {
+
+nlohmann::json matrixJson(const Mat3& c) {
+  return {{c(0, 0), c(0, 1), c(0, 2)}, {c(1, 0), c(1, 1), c(1, 2)}, {c(2, 0), c(2, 1), c(2, 2)}};
+}
+
+nlohmann::json keypointsJson(const geometry::Skeleton& skeleton,
+                             const perception::HumanObservation& h,
+                             const perception::ConservationReport& typeB) {
+  nlohmann::json list = nlohmann::json::array();
+  for (int k = 0; k < skeleton.numKeypoints(); ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    nlohmann::json j;
+    j["name"] = skeleton.keypointNames()[kk];
+    j["valid"] = static_cast<bool>(h.valid[kk]);
+    if (h.valid[kk]) {
+      const Vec3& p = h.p_world[kk];
+      j["p"] = {p.x(), p.y(), p.z()};
+      j["cov"] = matrixJson(h.cov[kk]);
+      if (kk < typeB.sigma_known.size() && typeB.sigma_known[kk]) {
+        j["sigma_b"] = typeB.sigma_m[kk];
+        j["cov_combined"] = matrixJson(perception::propagatedCovariance(h.cov[kk], typeB, k));
+      }
+      j["confidence"] = h.confidence[kk];
+      j["source"] = perception::toString(h.source[kk]);
+      j["views"] = h.views[kk];
+    }
+    list.push_back(std::move(j));
+  }
+  return list;
+}
+
+nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
+                            const perception::HumanObservation& h,
+                            const perception::ConservationReport& typeB) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const perception::SegmentUncertainty& u : typeB.pairs) {
+    if (u.segment < 0 || u.samples < 2) continue;
+    const geometry::Segment& seg = skeleton.segments()[static_cast<std::size_t>(u.segment)];
+    nlohmann::json j = {{"name", seg.name},
+                        {"samples", u.samples},
+                        {"mean_length", u.mean_length_m},
+                        {"u", u.u_m},
+                        {"u_rel", u.u_rel},
+                        {"u_type_a", u.u_type_a_m},
+                        {"u_excess", u.u_excess_m},
+                        {"reliable", u.reliable},
+                        {"jump", u.jump}};
+    if (h.valid[static_cast<std::size_t>(seg.a)] && h.valid[static_cast<std::size_t>(seg.b)])
+      j["length"] =
+          (h.p_world[static_cast<std::size_t>(seg.a)] - h.p_world[static_cast<std::size_t>(seg.b)])
+              .norm();
+    list.push_back(std::move(j));
+  }
+  return list;
+}
+
+}  // namespace sepmon::app
