@@ -696,36 +696,32 @@ void SkeletonFitter::Impl::solve(bool covariance) {
           nullptr, dir[static_cast<std::size_t>(pk)].data(), dir[kk].data()));
     }
   }
-  // The body's left from this round's hips (or shoulders): horizontal unit, or zero.
-  auto bodyLeft = [&](int right, int left_k) -> Vec3 {
-    if (right < 0 || left_k < 0) return Vec3::Zero();
-    Vec3 l =
-        positions[static_cast<std::size_t>(left_k)] - positions[static_cast<std::size_t>(right)];
-    l.z() = 0.0;
-    return l.norm() > 1e-3 ? Vec3(l.normalized()) : Vec3::Zero();
-  };
-  const Vec3 hips_left = bodyLeft(right_hip, left_hip);
-  // The feet point where the hips face (their horizontal normal, from this round's pose);
-  // a limb without points of its own drifts to rest (the arm hanging inside the flank's
-  // capsule that it most likely is in), at about 5 % of the way per frame.
-  if (!hips_left.isZero()) {
-    const Vec3& left = hips_left;
-    {
-      Mat3 R_world_body;
-      R_world_body << left.cross(Vec3::UnitZ()), left, Vec3::UnitZ();
-      for (const auto& [k, u_body] : rest_bones) {
-        if (boneSupport(k) >= config.min_support_points) continue;
-        prior_blocks.push_back(problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
-                new DirectionPrior{R_world_body * u_body, 1.0 / kRestSigma}),
-            nullptr, dir[static_cast<std::size_t>(k)].data()));
-      }
-      for (const auto& [k, u_body] : foot_bones)
-        prior_blocks.push_back(problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
-                new DirectionPrior{R_world_body * u_body, 1.0 / config.foot_heading_sigma}),
-            nullptr, dir[static_cast<std::size_t>(k)].data()));
+  // The body's frame from this round's hips (x forward = left × up, y left, z up). The feet
+  // point where the hips face; a limb without points of its own drifts to rest (the arm
+  // hanging inside the flank's capsule that it most likely is in), about 5 % of the way per
+  // frame.
+  Vec3 left = Vec3::Zero();
+  if (right_hip >= 0 && left_hip >= 0) {
+    left = positions[static_cast<std::size_t>(left_hip)] -
+           positions[static_cast<std::size_t>(right_hip)];
+    left.z() = 0.0;
+  }
+  if (left.norm() > 1e-3) {
+    left.normalize();
+    Mat3 R_world_body;
+    R_world_body << left.cross(Vec3::UnitZ()), left, Vec3::UnitZ();
+    for (const auto& [k, u_body] : rest_bones) {
+      if (boneSupport(k) >= config.min_support_points) continue;
+      prior_blocks.push_back(
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
+                                       new DirectionPrior{R_world_body * u_body, 1.0 / kRestSigma}),
+                                   nullptr, dir[static_cast<std::size_t>(k)].data()));
     }
+    for (const auto& [k, u_body] : foot_bones)
+      prior_blocks.push_back(problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
+              new DirectionPrior{R_world_body * u_body, 1.0 / config.foot_heading_sigma}),
+          nullptr, dir[static_cast<std::size_t>(k)].data()));
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
