@@ -96,8 +96,18 @@ int runKeypoints(const KeypointsArgs& args) {
   const io::Recording rec = io::Recording::open(args.recording);
   // Without any OpenPose output the fused cloud is the source: the skeleton fitter, run by the
   // monitor itself (a recording's depth images, or a PCD sequence's clouds).
-  if (mc.keypoint_source == monitor::KeypointSourceKind::kFitted || !hasOpenPose(rec))
+  const bool fitted =
+      mc.keypoint_source == monitor::KeypointSourceKind::kFitted ||
+      (mc.keypoint_source == monitor::KeypointSourceKind::kAuto && !hasOpenPose(rec));
+  if (!fitted && !hasOpenPose(rec))
+    throw InputError("no OpenPose files (cameras/<cam>/openpose/, keypoints3d/) for this source",
+                     rec.dir(), -1, "--source");
+  if (fitted) {
+    if (args.zone_radius > 0)
+      throw InputError("not available for the skeleton fitter's keypoints (no OpenPose input)",
+                       rec.dir(), -1, "--zone-radius");
     return runFittedKeypoints(args.recording, rec, mc, args.out, args.frames);
+  }
   const io::Rig& rig = rec.rig();
   if (args.zone_radius > 0) {
     mc.tracker.zone.use_base_distance = true;

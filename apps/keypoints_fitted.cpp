@@ -1,5 +1,6 @@
 #include "keypoints_fitted.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -71,8 +72,13 @@ int runFittedKeypoints(const std::string& dir, const io::Recording& rec,
     const Clock::time_point t0 = Clock::now();
     source->read(i, input);
     const double read_ms = msSince(t0);
+    // Unusable input files: the cloud, a depth camera's image, the joint states (the
+    // self-filter needs the robot's pose).
     std::vector<std::string> input_faults = input.faults;
     if (!input.cloud_fault.empty()) input_faults.push_back(input.cloud_fault);
+    for (const monitor::CameraInput& cam : input.cameras)
+      if (!input.cloud && !cam.depth_fault.empty()) input_faults.push_back(cam.depth_fault);
+    if (!input.q_fault.empty()) input_faults.push_back(input.q_fault);
     monitor.process(input, record);
     const perception::HumanObservation& person = monitor.observation();
     const perception::ConservationReport& typeB = monitor.typeB();

@@ -22,10 +22,11 @@ using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 
 constexpr double kDefaultBone_m = 0.25;  // a bone the initialisation does not see
 // Pull of a hidden limb bone towards its rest direction (unit-vector units). Against the
-// continuity prior of a hidden bone (hidden_sigma_m 1 cm at a 0.3 m bone end: 0.033), the
-// bone moves (0.033 / 0.15)^2 = 5 % of the way to rest per frame: a time constant of 20
-// frames (0.7 s at 30 fps), longer than an occlusion by a passing link, shorter than a
-// wrongly placed arm should last.
+// continuity prior of a bone with no points (hidden_sigma_m 1 cm at a 0.3 m bone end:
+// 0.033), the bone moves (0.033 / 0.15)^2 = 5 % of the way to rest per frame: a time
+// constant of 20 frames (0.7 s at 30 fps), longer than an occlusion by a passing link,
+// shorter than a wrongly placed arm should last. With a few points the continuity prior is
+// looser (5 cm at 30 points) and the pull stronger, up to half the way.
 constexpr double kRestSigma = 0.15;
 // A hidden bone's end, per axis, as a fraction of the bone's length: a cone of about +-30 deg
 // (sin 30 deg = 0.5) about the direction the priors hold.
@@ -60,6 +61,7 @@ struct SkeletonFitter::Impl {
   // Limb bones (upper arms, forearms, thighs, shanks) with their direction at rest in the
   // body frame (the standing pose: arms hanging, legs straight).
   std::vector<std::pair<int, Vec3>> rest_bones;
+  std::vector<bool> rest_exempt;  // per keypoint: its bone is not pulled to rest
   // Parameters.
   std::vector<std::array<double, 3>> root_pos;
   std::vector<std::array<double, 3>> dir;
@@ -130,7 +132,8 @@ struct SkeletonFitter::Impl {
     return n;
   }
   // Points associated with bone k's own capsule (the segment from its parent to k); for a
-  // kinematic link without a capsule (ankle -> heel), those of the capsules at k.
+  // kinematic link without a capsule (ankle -> heel), those of the capsules at k. (Counting
+  // the hand's capsule with the forearm's, as it continues it, made walk_past 56 -> 75 mm.)
   int boneSupport(int k) const {
     const int pk = parent[static_cast<std::size_t>(k)];
     int n = 0;
@@ -561,6 +564,7 @@ void SkeletonFitter::Impl::initialise(const HumanObservation& init) {
   length_count = 0;
   init_len = len;
   prev_dir = dir;
+  prev.clear();  // a new track: no velocity from the last one
   forward(predicted);
   // Where init has the keypoint, it is the first prediction.
   for (int k = 0; k < K; ++k)
@@ -712,6 +716,9 @@ void SkeletonFitter::Impl::solve(bool covariance) {
     R_world_body << left.cross(Vec3::UnitZ()), left, Vec3::UnitZ();
     for (const auto& [k, u_body] : rest_bones) {
       if (boneSupport(k) >= config.min_support_points) continue;
+      if (static_cast<std::size_t>(k) < rest_exempt.size() &&
+          rest_exempt[static_cast<std::size_t>(k)])
+        continue;
       prior_blocks.push_back(
           problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DirectionPrior, 3, 3>(
                                        new DirectionPrior{R_world_body * u_body, 1.0 / kRestSigma}),
@@ -787,13 +794,18 @@ void SkeletonFitter::Impl::solve(bool covariance) {
     // of a keypoint's points, so the keypoint is known no better than their scatter about
     // the surface (the fit's RMS residual, per axis); and a bone without points of its own
     // is held by priors, not measured: its end may lie anywhere in the anatomical cone about
-    // its last direction (kHiddenSpread of its length per axis), down the chain.
-    double extra = 0.25 * rms * rms;
+    // its last direction (kHiddenSpread of its length per axis), down the chain from the
+    // last keypoint that points place.
+    double hidden = 0.0;
     for (int j : path[kk]) {
       const auto jj = static_cast<std::size_t>(j);
-      if (boneSupport(j) < config.min_support_points)
-        extra += (kHiddenSpread * len[jj]) * (kHiddenSpread * len[jj]);
+      if (support(j) >= config.min_support_points) {
+        hidden = 0.0;  // a keypoint its capsules' points place: the chain restarts there
+      } else if (boneSupport(j) < config.min_support_points) {
+        hidden += (kHiddenSpread * len[jj]) * (kHiddenSpread * len[jj]);
+      }
     }
+    const double extra = rms * rms + hidden;
     cov += extra * Mat3::Identity();
     out.set(k, positions[kk], 0.5 * (cov + cov.transpose()),
             std::min(1.0, static_cast<double>(support(k)) / config.min_support_points),
@@ -843,6 +855,14 @@ void SkeletonFitter::reseat(const HumanObservation& pose) {
   m.forward(m.prev);  // the next fit starts from, and is held near, the reseated pose
   m.prev_dir = m.dir;
   m.has_prev2 = false;
+}
+
+void SkeletonFitter::setRestExempt(const std::vector<bool>& keypoints) {
+  if (!keypoints.empty() && static_cast<int>(keypoints.size()) != impl_->K)
+    throw std::invalid_argument(
+        "SkeletonFitter::setRestExempt: " + std::to_string(keypoints.size()) + " flags for " +
+        std::to_string(impl_->K) + " keypoints");
+  impl_->rest_exempt.assign(keypoints.begin(), keypoints.end());
 }
 
 void SkeletonFitter::reset() {

@@ -155,7 +155,7 @@ double SkeletonInitialiser::score(const HumanObservation& fit, int* violations) 
     }
     if (p("Neck", &a) && p("Nose", &b) && (b - a).dot(fwd) < -kTol) ++*violations;
     // A walking person faces the way it walks.
-    if (heading_hint_ != nullptr && fwd.head<2>().dot(*heading_hint_) < 0.0) ++*violations;
+    if (heading_hint_ && fwd.head<2>().dot(*heading_hint_) < 0.0) ++*violations;
   }
   return robustRms(fit) + config_.cue_penalty_m * *violations;
 }
@@ -287,7 +287,9 @@ void SkeletonInitialiser::subsample(const std::vector<Vec3>& points_world) {
 }
 
 double SkeletonInitialiser::score(const std::vector<Vec3>& points_world,
-                                  const HumanObservation& pose) {
+                                  const HumanObservation& pose, const Vec2* travel) {
+  heading_hint_.reset();
+  if (travel != nullptr && travel->norm() > 0.0) heading_hint_ = travel->normalized();
   if (pose.model != skeleton_.model() || pose.numKeypoints() != skeleton_.numKeypoints())
     throw std::invalid_argument("SkeletonInitialiser::score: pose of another skeleton");
   subsample(points_world);
@@ -320,12 +322,9 @@ bool SkeletonInitialiser::refineLimbs(const std::vector<Vec3>& points_world, uns
 
 bool SkeletonInitialiser::initialise(const std::vector<Vec3>& points_world, SkeletonInitResult& out,
                                      const Vec2* travel) {
-  Vec2 hint = Vec2::Zero();
-  if (travel != nullptr && travel->norm() > 0.0) hint = travel->normalized();
-  heading_hint_ = hint.isZero() ? nullptr : &hint;
-  const bool ok = initialiseFrom(points_world, out);
-  heading_hint_ = nullptr;
-  return ok;
+  heading_hint_.reset();
+  if (travel != nullptr && travel->norm() > 0.0) heading_hint_ = travel->normalized();
+  return initialiseFrom(points_world, out);
 }
 
 bool SkeletonInitialiser::initialiseFrom(const std::vector<Vec3>& points_world,
@@ -379,8 +378,9 @@ bool SkeletonInitialiser::initialiseFrom(const std::vector<Vec3>& points_world,
   mean /= n;
   const Vec3 floor_point(mean.x(), mean.y(), c.floor_z_m);
   // The trunk band's horizontal spread is widest across the shoulders (breadth 0.26 H against
-  // a depth of 0.15 H, Winter's table), whatever the arms do: its principal axis is the
-  // body's left-right axis, a heading up to the facing sign.
+  // a depth of 0.15 H, Winter's table), with the arms at the sides or in front: its principal
+  // axis is the body's left-right axis, a heading up to the facing sign (an arm stretched
+  // forward at shoulder height can turn it; the rigid scan's best heading is the second).
   Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
   for (const Vec3& x : points_) {
     const double h = (x.z() - c.floor_z_m) / H;
@@ -408,8 +408,8 @@ bool SkeletonInitialiser::initialiseFrom(const std::vector<Vec3>& points_world,
       const double d = std::abs(std::remainder(yaw - h, M_PI));  // modulo the facing flip
       if (d < 30.0 * kDeg) distinct = false;
     }
+    if (static_cast<int>(headings.size()) >= c.headings) break;
     if (distinct) headings.push_back(yaw);
-    if (static_cast<int>(headings.size()) == c.headings) break;
   }
   // Fine: per heading and facing, each limb's swing and bend searched rigidly, then a few
   // articulated-ICP rounds; the lowest robust residual plus cue penalties wins.

@@ -17,8 +17,9 @@ constexpr double kAttachMargin_m = 0.10;
 constexpr double kLostSupport = 0.2;
 // The tracked person's cluster this many times the points of the initialising frame: re-init.
 constexpr double kRegrowth = 1.5;
-// The person walks when its cluster's centroid has moved more than kWalk_m over the last
-// kTravelFrames frames (0.1 m in 1/3 s at 30 fps: 0.3 m/s, a slow walk is 0.8-1.4 m/s).
+// The person walks when its cluster's centroid has moved more than kWalk_m between the
+// oldest and newest of the last kTravelFrames frames (0.1 m in 0.3 s at 30 fps: 0.33 m/s; a
+// slow walk is 0.8-1.4 m/s).
 constexpr std::size_t kTravelFrames = 10;
 constexpr double kWalk_m = 0.1;
 // A fit that faces away from the direction of travel for this many frames is started again.
@@ -46,15 +47,11 @@ bool nearRobot(const perception::HumanObservation& pose, int mid, int end,
   const Vec3& b = pose.p_world[static_cast<std::size_t>(end)];
   const double bone = (b - a).norm();
   if (!(bone > 1e-6)) return false;
-  const Vec3 u = (b - a) / bone;
+  const Vec3 tip = b + kLimbReach_m / bone * (b - a);
   const perception::LinkPointDistance& links = robot->links();
   const double reach = robot->config().padding + kLimbMargin_m;
-  constexpr int kSamples = 8;
-  for (int i = 0; i <= kSamples; ++i) {
-    const Vec3 p = a + (bone + kLimbReach_m) * (static_cast<double>(i) / kSamples) * u;
-    for (std::size_t k = 0; k < links.linkCount(); ++k)
-      if (links.capsuleDistance(k, p) <= reach) return true;
-  }
+  for (std::size_t k = 0; k < links.linkCount(); ++k)
+    if (links.capsuleSegmentDistance(k, a, tip) <= reach) return true;
   return false;
 }
 
@@ -72,7 +69,8 @@ bool forward(const perception::HumanObservation& pose, Vec2& out) {
   return out.norm() > 1e-6;
 }
 
-// Whether the pose faces against `travel` (horizontal unit).
+// Whether the pose faces against `travel` (horizontal unit). (A margin, more than 120 deg
+// from it, left approach_and_reach's fit 50 deg off and turned away: 67 -> 90 mm.)
 bool facesAway(const perception::HumanObservation& pose, const Vec2& travel) {
   Vec2 f;
   return forward(pose, f) && f.dot(travel) < 0.0;
@@ -185,7 +183,7 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
     Vec2 facing = walking_to;
     const bool hint = walking || forward(*fit, facing);
     if (init_.initialise(points_, init_result_, hint ? &facing : nullptr)) {
-      const double tracked = init_.score(points_, *fit);
+      const double tracked = init_.score(points_, *fit, hint ? &facing : nullptr);
       char cmp[96];
       std::snprintf(cmp, sizeof cmp, " (score %.1f mm against the tracked %.1f mm)",
                     1e3 * init_result_.score_m, 1e3 * tracked);
@@ -261,6 +259,18 @@ void FittedObserver::observe(const perception::PointCloud& foreground,
   } else {
     opposed_frames_ = 0;
   }
+  // A limb at the robot is hidden there by the self-filter, not at rest: the next fits keep
+  // its direction instead of letting it hang.
+  rest_exempt_.assign(static_cast<std::size_t>(skeleton_.numKeypoints()), false);
+  for (std::size_t l = 0; l < limb_ends_.size(); ++l) {
+    const int k = limb_ends_[l];
+    if (k < 0 || !out.valid[static_cast<std::size_t>(k)] ||
+        !nearRobot(out, limb_mids_[l], k, robot))
+      continue;
+    rest_exempt_[static_cast<std::size_t>(k)] = true;
+    if (limb_mids_[l] >= 0) rest_exempt_[static_cast<std::size_t>(limb_mids_[l])] = true;
+  }
+  fitter_.setRestExempt(rest_exempt_);
   out.person_index = person;
   char buf[160];
   std::snprintf(buf, sizeof buf,

@@ -63,6 +63,7 @@ class FittedObserver {
   bool travel(Vec2& direction) const;
   std::vector<int> limb_ends_;          // wrist and ankle keypoints (-1 when absent)
   std::vector<int> limb_mids_;          // their elbows and knees
+  std::vector<bool> rest_exempt_;       // workspace: bones at the robot, for the fitter
   perception::HumanObservation refit_;  // workspace: a fit with lost limbs re-placed
 };
 

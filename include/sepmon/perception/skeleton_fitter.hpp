@@ -33,14 +33,15 @@ struct SkeletonFitterConfig {
   double floor_z_m = -std::numeric_limits<double>::infinity();  // no keypoint below (world z)
   double floor_sigma_m = 0.01;  // penalty scale of a keypoint below the floor
   // Feet (heel and big toe keypoints, where the skeleton has them), with a finite floor_z_m:
-  // a sole keypoint without points of its own is in stance on the floor, at sole_height_m
+  // a sole keypoint whose capsules hold fewer than min_support_points points is in stance on
+  // the floor, at sole_height_m
   // above it (BODY_25's heel and toe keypoints lie on the sole) with sole_sigma_m; the
   // swing foot of a walker rises 0.1-0.2 m and is then seen above the floor's noise band.
   double sole_height_m = 0.01;
   double sole_sigma_m = 0.03;
-  // A foot points where the body faces (the horizontal normal of the hip line): the sine of
-  // the angle between them has this sigma (natural toe-out is 5-15 deg); the heel lies
-  // behind the ankle and the toe in front of the heel.
+  // A foot points where the body faces (the horizontal normal of the hip line): each
+  // component of the foot bones' unit directions (ankle -> heel, heel -> toe) has this sigma
+  // about the standing pose's, turned to the hips (about 20 deg; natural toe-out is 5-15).
   double foot_heading_sigma = 0.35;
 };
 
@@ -66,6 +67,10 @@ class SkeletonFitter {
   /// Throws std::logic_error before the first fit, std::invalid_argument for a pose of
   /// another skeleton.
   void reseat(const HumanObservation& pose);
+  /// Bones ending at the keypoints marked true are not pulled to rest while hidden, in this
+  /// and later fits until changed (e.g. a limb at the robot, whose points the self-filter
+  /// removes: it is hidden there, not at rest). An empty vector clears it.
+  void setRestExempt(const std::vector<bool>& keypoints);
   void reset();
   bool initialised() const;
   /// The person's bone lengths (m) by keypoint: the bone from its parent; 0 for roots.

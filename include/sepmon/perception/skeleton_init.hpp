@@ -7,6 +7,7 @@
 // facing, then every hypothesis is fitted for a few articulated-ICP rounds
 // and the one with the lowest robust residual (plus a penalty per violated anatomical cue:
 // toes, nose and knees forward) wins.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,8 +78,10 @@ class SkeletonInitialiser {
                    HumanObservation& pose);
 
   /// The score initialise() ranks hypotheses by (m: robust RMS residual of the points to
-  /// `pose`'s capsules plus cue penalties), e.g. to compare a tracked pose with a fresh init.
-  double score(const std::vector<Vec3>& points_world, const HumanObservation& pose);
+  /// `pose`'s capsules plus cue penalties), e.g. to compare a tracked pose with a fresh init;
+  /// `travel` as for initialise().
+  double score(const std::vector<Vec3>& points_world, const HumanObservation& pose,
+               const Vec2* travel = nullptr);
 
   const SkeletonInitConfig& config() const { return config_; }
 
@@ -88,7 +91,7 @@ class SkeletonInitialiser {
   void subsample(const std::vector<Vec3>& points_world);
   double score(const HumanObservation& fit, int* violations);
   bool initialiseFrom(const std::vector<Vec3>& points_world, SkeletonInitResult& out);
-  const Vec2* heading_hint_ = nullptr;  // initialise()'s travel direction (unit), if any
+  std::optional<Vec2> heading_hint_;  // the travel direction (unit) initialise() was given
   geometry::Skeleton skeleton_;
   SkeletonInitConfig config_;
   SkeletonFitter fitter_;
