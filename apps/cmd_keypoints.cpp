@@ -154,26 +154,11 @@ int runKeypoints(const KeypointsArgs& args) {
     if (person.numValid() >= mc.evidence.min_valid_keypoints) conservation.add(person);
     const double keypoints_ms = msSince(t1);
     const perception::ConservationReport& typeB = conservation.window();
-    nlohmann::json j;
-    j["schema"] = "sepmon.keypoints/1";
-    j["frame"] = input.frame;
-    j["t"] = input.t;
-    j["source"] = frameSource(config, input);
-    j["model"] = geometry::toString(skeleton.model());
-    j["person"] = {{"index", person.person_index},
-                   {"per_camera", person.person_per_camera},
-                   {"reason", person.selection_reason}};
-    j["candidates"] = candidates;
-    j["keypoints_valid"] = person.numValid();
     const perception::RayConstraintCounts& bones = observer.rayConstraintCounts();
-    j["bone_check"] = {
-        {"checked", bones.checked}, {"moved", bones.moved}, {"rejected", bones.rejected}};
-    j["keypoints"] = keypointsJson(skeleton, person, typeB);
-    j["type_b"] = {{"reliable", typeB.reliable},
-                   {"frames", typeB.frames},
-                   {"warmup_frames", mc.conservation.warmup_frames},
-                   {"window_frames", mc.conservation.window_frames}};
-    j["segments"] = segmentsJson(skeleton, person, typeB);
+    nlohmann::json j = keypointsRecord(
+        skeleton, input.frame, input.t, frameSource(config, input), person, candidates,
+        {{"checked", bones.checked}, {"moved", bones.moved}, {"rejected", bones.rejected}}, typeB,
+        mc.conservation);
     j["faults"] = faults;
     j["read_ms"] = read_ms;
     j["keypoints_ms"] = keypoints_ms;

@@ -82,24 +82,9 @@ int runFittedKeypoints(const std::string& dir, const io::Recording& rec,
     monitor.process(input, record);
     const perception::HumanObservation& person = monitor.observation();
     const perception::ConservationReport& typeB = monitor.typeB();
-    nlohmann::json j;
-    j["schema"] = "sepmon.keypoints/1";
-    j["frame"] = input.frame;
-    j["t"] = input.t;
-    j["source"] = "fitted";
-    j["model"] = geometry::toString(skeleton.model());
-    j["person"] = {{"index", person.person_index},
-                   {"per_camera", person.person_per_camera},
-                   {"reason", person.selection_reason}};
-    j["candidates"] = person.numValid() > 0 ? 1 : 0;
-    j["keypoints_valid"] = person.numValid();
-    j["bone_check"] = {{"checked", 0}, {"moved", 0}, {"rejected", 0}};
-    j["keypoints"] = keypointsJson(skeleton, person, typeB);
-    j["type_b"] = {{"reliable", typeB.reliable},
-                   {"frames", typeB.frames},
-                   {"warmup_frames", config.conservation.warmup_frames},
-                   {"window_frames", config.conservation.window_frames}};
-    j["segments"] = segmentsJson(skeleton, person, typeB);
+    nlohmann::json j = keypointsRecord(
+        skeleton, input.frame, input.t, "fitted", person, person.numValid() > 0 ? 1 : 0,
+        {{"checked", 0}, {"moved", 0}, {"rejected", 0}}, typeB, config.conservation);
     j["faults"] = record.faults;
     j["read_ms"] = read_ms;
     j["keypoints_ms"] = monitor.stageTimes().keypoints;

@@ -57,4 +57,30 @@ nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
   return list;
 }
 
+nlohmann::json keypointsRecord(const geometry::Skeleton& skeleton, long frame, double t,
+                               const std::string& source, const perception::HumanObservation& h,
+                               int candidates, const nlohmann::json& bone_check,
+                               const perception::ConservationReport& typeB,
+                               const perception::ConservationConfig& conservation) {
+  nlohmann::json j;
+  j["schema"] = "sepmon.keypoints/1";
+  j["frame"] = frame;
+  j["t"] = t;
+  j["source"] = source;
+  j["model"] = geometry::toString(skeleton.model());
+  j["person"] = {{"index", h.person_index},
+                 {"per_camera", h.person_per_camera},
+                 {"reason", h.selection_reason}};
+  j["candidates"] = candidates;
+  j["keypoints_valid"] = h.numValid();
+  j["bone_check"] = bone_check;
+  j["keypoints"] = keypointsJson(skeleton, h, typeB);
+  j["type_b"] = {{"reliable", typeB.reliable},
+                 {"frames", typeB.frames},
+                 {"warmup_frames", conservation.warmup_frames},
+                 {"window_frames", conservation.window_frames}};
+  j["segments"] = segmentsJson(skeleton, h, typeB);
+  return j;
+}
+
 }  // namespace sepmon::app

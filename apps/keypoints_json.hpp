@@ -2,6 +2,7 @@
 // JSON of `sepmon keypoints` records (docs/formats.md, ## sepmon keypoints output): the
 // keypoints with their covariances and the per-segment Type B table.
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "sepmon/common/types.hpp"
 #include "sepmon/geometry/body_model.hpp"
@@ -20,5 +21,14 @@ nlohmann::json keypointsJson(const geometry::Skeleton& skeleton,
 nlohmann::json segmentsJson(const geometry::Skeleton& skeleton,
                             const perception::HumanObservation& h,
                             const perception::ConservationReport& typeB);
+
+/// A record's fields from "schema" to "segments" (the caller adds faults and timings):
+/// `source` the input used, `candidates` the people found, `bone_check` the one-camera bone
+/// check's counts.
+nlohmann::json keypointsRecord(const geometry::Skeleton& skeleton, long frame, double t,
+                               const std::string& source, const perception::HumanObservation& h,
+                               int candidates, const nlohmann::json& bone_check,
+                               const perception::ConservationReport& typeB,
+                               const perception::ConservationConfig& conservation);
 
 }  // namespace sepmon::app
