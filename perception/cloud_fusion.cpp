@@ -1,6 +1,7 @@
 #include "sepmon/perception/cloud_fusion.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -58,57 +59,98 @@ void CloudFuser::setMask(const CellMask* mask) {
 void CloudFuser::setRaySkip(bool on) { ray_skip_ = on; }
 
 namespace {
-// Raw depths checked on either side of the seed's: 6 cm at the D435's 1 mm, enough for the
-// depth noise around a background surface at the cell's distances.
+// Raw depths checked on either side of the seed's: at least 6 cm at the D435's 1 mm, and
+// three standard deviations of the camera's depth noise at the seed's depth (σ_z grows as z²:
+// 3.4 cm at 3 m for the bundled cameras, 9.4 cm at 5 m). Narrower intervals leave most far
+// background pixels unskipped in the next frame's noise.
 constexpr int kSkipReach = 60;
+constexpr double kSkipSigmas = 3.0;
+
+// The tests appendWorld and the voxel grid apply to a pixel's point at a raw depth, on the
+// same float point: inside the crop box, in a masked cell.
+class SkipTest {
+ public:
+  SkipTest(const DepthProjector& projector, const VoxelGrid& grid, const Aabb* crop)
+      : projector_(projector), grid_(grid), mask_(*grid.mask()), crop_(crop) {}
+  bool operator()(std::size_t pixel, int raw) const {
+    std::array<int, 3> cell;
+    return cellOf(pixel, raw, cell) && mask_.masked(cell);
+  }
+  // The grid cell of the point, false when the crop box or the grid leaves it out.
+  bool cellOf(std::size_t pixel, int raw, std::array<int, 3>& cell) const {
+    const Vec3f p = projector_.worldPoint(pixel, static_cast<std::uint16_t>(raw));
+    return crop_.contains(p) && grid_.findCell(p, cell);
+  }
+  bool masked(const std::array<int, 3>& cell) const { return mask_.masked(cell); }
+  int minRaw() const { return projector_.minRaw(); }
+  int maxRaw() const { return projector_.maxRaw(); }
+
+ private:
+  const DepthProjector& projector_;
+  const VoxelGrid& grid_;
+  const CellMask& mask_;
+  const FloatCrop crop_;
+};
+
+// Moves one end of a pixel's interval outwards (step −1: lo, +1: hi) while the depths pass,
+// up to `last` or the end of the valid range. Every depth is tested; consecutive depths
+// mostly fall in the same cell, whose mask bit is then not looked up again.
+void growEnd(const SkipTest& test, std::size_t pixel, int step, int last, std::uint16_t& end) {
+  int e = end;
+  std::array<int, 3> seen{}, cell;
+  bool have_seen = false;
+  for (int d = e + step; e != last && d >= test.minRaw() && d <= test.maxRaw(); d += step) {
+    if (!test.cellOf(pixel, d, cell)) break;
+    if (!have_seen || cell != seen) {
+      if (!test.masked(cell)) break;
+      seen = cell;
+      have_seen = true;
+    }
+    e = d;
+  }
+  end = static_cast<std::uint16_t>(e);
+}
+
 }  // namespace
 
 void CloudFuser::buildRaySkip(std::size_t i, const cv::Mat& depth) {
   const DepthProjector& projector = *projectors_[i];
-  const VoxelGrid& grid = *filter_.voxelGrid();
-  const CellMask& mask = *grid.mask();
   const std::optional<Aabb>& box = filter_.config().crop_world;
-  const FloatCrop crop(box ? &*box : nullptr);
-  // The tests appendWorld and the voxel grid apply, on the same float point.
-  const auto skippable = [&](std::size_t pixel, std::uint16_t raw) {
-    const Vec3f p = projector.worldPoint(pixel, raw);
-    if (!crop.contains(p)) return false;
-    std::array<int, 3> cell;
-    return grid.findCell(p, cell) && mask.masked(cell);
-  };
+  const SkipTest skippable(projector, *filter_.voxelGrid(), box ? &*box : nullptr);
   const int width = depth.cols;
   RaySkip& skip = skip_[i];
   skip.lo.assign(static_cast<std::size_t>(width) * depth.rows, 1);
   skip.hi.assign(skip.lo.size(), 0);
   const int min_raw = projector.minRaw(), max_raw = projector.maxRaw();
+  const Camera& camera = cameras_[i];
+  const auto reachAt = [&](int raw) {
+    const double z = raw * camera.depth_scale;
+    const double sigma = camera.noise.sigmaZ(z, camera.intrinsics.fx) / camera.depth_scale;
+    return std::max(kSkipReach, static_cast<int>(std::ceil(kSkipSigmas * sigma)));
+  };
   tbb::parallel_for(0, depth.rows, [&](int v) {
     const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
     for (int u = 0; u < width; ++u) {
-      const std::uint16_t r0 = row[u];
+      const int r0 = row[u];
       const std::size_t pixel = static_cast<std::size_t>(v) * width + u;
       if (r0 < min_raw || r0 > max_raw || !std::isfinite(projector.ray(u, v).x())) continue;
       // The seed's own cell may be one the mask leaves (it straddles the background's band):
       // then the nearest skippable depth within a quarter of the reach seeds the run.
       int seed = -1;
       for (int d = 0; d <= kSkipReach / 4 && seed < 0; ++d) {
-        if (r0 - d >= min_raw && skippable(pixel, static_cast<std::uint16_t>(r0 - d)))
+        if (r0 - d >= min_raw && skippable(pixel, r0 - d))
           seed = r0 - d;
-        else if (d > 0 && r0 + d <= max_raw && skippable(pixel, static_cast<std::uint16_t>(r0 + d)))
+        else if (d > 0 && r0 + d <= max_raw && skippable(pixel, r0 + d))
           seed = r0 + d;
       }
       if (seed < 0) continue;
-      int a = seed, b = seed;
-      while (a - 1 >= min_raw && r0 - (a - 1) <= kSkipReach &&
-             skippable(pixel, static_cast<std::uint16_t>(a - 1)))
-        --a;
-      while (b + 1 <= max_raw && (b + 1) - r0 <= kSkipReach &&
-             skippable(pixel, static_cast<std::uint16_t>(b + 1)))
-        ++b;
-      skip.lo[pixel] = static_cast<std::uint16_t>(a);
-      skip.hi[pixel] = static_cast<std::uint16_t>(b);
+      skip.lo[pixel] = skip.hi[pixel] = static_cast<std::uint16_t>(seed);
+      const int reach = reachAt(r0);
+      growEnd(skippable, pixel, -1, std::min(seed, r0 - reach), skip.lo[pixel]);
+      growEnd(skippable, pixel, +1, std::max(seed, r0 + reach), skip.hi[pixel]);
     }
   });
-  skip_built_for_[i] = &mask;
+  skip_built_for_[i] = filter_.voxelGrid()->mask();
 }
 
 void CloudFuser::keepRays(std::size_t i) {

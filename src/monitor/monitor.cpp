@@ -459,6 +459,7 @@ void Monitor::skip(long frame, double t, const std::string& reason, FrameRecord&
 const StageTimes& Monitor::stageTimes() const { return impl_->times; }
 const PmuInput& Monitor::keypoints() const { return impl_->pmu_input; }
 const perception::HumanObservation& Monitor::observation() const { return impl_->observation; }
+const perception::FusedCloud& Monitor::fusedCloud() const { return impl_->fused; }
 const perception::ConservationReport& Monitor::typeB() const {
   return impl_->conservation.window();
 }

@@ -161,8 +161,13 @@ void BM_MonitorFrame(benchmark::State& state) {
   // Warm-up: the background model's learning frames (a one-off at start-up, not the steady
   // state this measures), then workspaces and tracking.
   while (!mon.backgroundReady() && k < 10 * kFrames) process();
-  for (long i = 0; i < 3; ++i) process();
+  // The first frame with the model ready builds the background mask and the ray skip's
+  // intervals: a one-off, reported apart.
+  process();
+  const double first_ready_ms = mon.stageTimes().total;
+  for (long i = 0; i < 2; ++i) process();
   long pmu_frames = 0;
+  double valid = 0.0, masked = 0.0, skipped = 0.0;  // pixels, summed over the frames
   for (auto _ : state) {
     process();
     const monitor::StageTimes& t = mon.stageTimes();
@@ -172,6 +177,10 @@ void BM_MonitorFrame(benchmark::State& state) {
     sum.exact += t.exact;
     sum.total += t.total;
     pmu_frames += record.mc_trials > 0;
+    const sepmon::perception::FusedCloud& fused = mon.fusedCloud();
+    valid += static_cast<double>(fused.valid_depth_pixels);
+    masked += static_cast<double>(fused.masked_points);
+    skipped += static_cast<double>(fused.skipped_points);
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["scenario"] = scenario;
@@ -183,6 +192,10 @@ void BM_MonitorFrame(benchmark::State& state) {
   state.counters["exact_ms"] = sum.exact / n;
   state.counters["total_ms"] = sum.total / n;
   state.counters["pmu_frames"] = static_cast<double>(pmu_frames) / n;  // share with a PMU run
+  state.counters["first_ready_ms"] = first_ready_ms;
+  state.counters["valid_px"] = valid / n;      // valid depth pixels per frame, both cameras
+  state.counters["masked_px"] = masked / n;    // of those, in the grid's masked cells
+  state.counters["skipped_px"] = skipped / n;  // of those, never projected (the ray skip)
   state.SetLabel(kScenarios[scenario]);
 }
 

@@ -46,6 +46,8 @@ class Monitor {
   /// The last processed frame's person as observed (OpenPose or the skeleton fitter; Type A
   /// covariances) and the Type B estimate it was given, as `sepmon keypoints` writes them.
   const perception::HumanObservation& observation() const;
+  /// The last frame's fused cloud (after the robot's self-filter) and its counts.
+  const perception::FusedCloud& fusedCloud() const;
   const perception::ConservationReport& typeB() const;
   const MonitorConfig& config() const;
   /// Whether the static background is learned (or was loaded).

@@ -55,10 +55,11 @@ class CloudFuser {
   void setMask(const CellMask* mask);
   /// With a mask, skip before projecting them the pixels whose depth is known to put them in
   /// masked cells outside the keep box (default on). Per pixel the raw depths around the
-  /// depth of the first frame fused with the mask are checked one by one, with the same float
-  /// computation as the projection, the crop box and the voxel grid use; a pixel is skipped
-  /// when its depth lies in that verified interval and its ray misses the keep box (widened
-  /// by 1 cm). The fused cloud is the same as without the skip, point for point.
+  /// depth of the first frame fused with the mask (within 3 σ of the camera's depth noise
+  /// there, at least 60 raw units) are checked one by one, with the same float computation as
+  /// the projection, the crop box and the voxel grid use; a pixel is skipped when its depth
+  /// lies in that verified interval and its ray misses the keep box (widened by 1 cm). The
+  /// fused cloud is the same as without the skip, point for point.
   void setRaySkip(bool on);
 
  private:
