@@ -157,6 +157,8 @@ void CloudFuser::keepRays(std::size_t i) {
   RaySkip& skip = skip_[i];
   // A point off its ray by float rounding (≈ 1e-6 m) stays outside the box widened by 1 cm.
   const std::optional<Aabb> keep = filter_.voxelGrid()->mask()->keptWorldBox(0.01);
+  skip.grid = filter_.voxelGrid();
+  skip.mask = filter_.voxelGrid()->mask();
   skip.none = false;
   skip.all_rays = !keep;
   if (!keep) return;
@@ -167,8 +169,9 @@ void CloudFuser::keepRays(std::size_t i) {
                       (c & 2) ? keep->max.y() : keep->min.y(),
                       (c & 4) ? keep->max.z() : keep->min.z());
     const Vec3 q = T_camera_world * corner;
-    if (!(q.z() > 1e-3)) {  // the box reaches behind the camera: no rectangle bounds its rays
-      skip.none = true;
+    if (!(q.z() > 1e-3)) {  // the box reaches behind the camera: every ray may reach it
+      skip.keep_x_min = skip.keep_y_min = -INFINITY;
+      skip.keep_x_max = skip.keep_y_max = INFINITY;
       return;
     }
     // The box is convex and in front of the camera: its rays' (x/z, y/z) lie in the hull of

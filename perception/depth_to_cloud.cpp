@@ -1,5 +1,6 @@
 #include "sepmon/perception/depth_to_cloud.hpp"
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -7,6 +8,7 @@
 #include <Eigen/LU>
 
 #include "sepmon/common/error.hpp"
+#include "sepmon/perception/crop_voxel.hpp"
 #include "sepmon/perception/pixel_projection.hpp"
 
 namespace sepmon::perception {
@@ -175,9 +177,16 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
       const Eigen::Vector2f& ray = rays_[pixel];
       if (raw < min_raw_ || raw > max_raw_ || !std::isfinite(ray.x())) continue;
       ++counts.valid;
-      if (skipping && raw >= skip->lo[pixel] && raw <= skip->hi[pixel] &&
-          (skip->all_rays || ray.x() < skip->keep_x_min || ray.x() > skip->keep_x_max ||
-           ray.y() < skip->keep_y_min || ray.y() > skip->keep_y_max)) {
+      const bool in_interval = skipping && raw >= skip->lo[pixel] && raw <= skip->hi[pixel];
+      // In its interval the point is in a masked cell (and in the crop box); where its ray can
+      // reach the keep box, the cell the grid puts it in decides whether the grid drops it.
+      const bool near_keep = in_interval && !skip->all_rays && ray.x() >= skip->keep_x_min &&
+                             ray.x() <= skip->keep_x_max && ray.y() >= skip->keep_y_min &&
+                             ray.y() <= skip->keep_y_max;
+      const Vec3f p = in_interval && !near_keep ? Vec3f::Zero() : worldPoint(pixel, raw);
+      std::array<int, 3> cell;
+      if (in_interval &&
+          (!near_keep || (skip->grid->findCell(p, cell) && skip->mask->drops(cell)))) {
         ++counts.cropped;
         ++counts.skipped;
         if (!marked) {
@@ -188,7 +197,6 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
         }
         continue;
       }
-      const Vec3f p = worldPoint(pixel, raw);
       if (!crop.contains(p)) continue;
       ++counts.cropped;
       xyz[n] = p;

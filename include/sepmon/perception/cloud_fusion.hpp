@@ -58,7 +58,8 @@ class CloudFuser {
   /// depth of the first frame fused with the mask (within 3 σ of the camera's depth noise
   /// there, at least 60 raw units) are checked one by one, with the same float computation as
   /// the projection, the crop box and the voxel grid use; a pixel is skipped when its depth
-  /// lies in that verified interval and its ray misses the keep box (widened by 1 cm). The
+  /// lies in that verified interval and its ray misses the keep box (widened by 1 cm), or when
+  /// its ray may reach the keep box but the grid's cell of its point lies outside it. The
   /// fused cloud is the same as without the skip, point for point.
   void setRaySkip(bool on);
 

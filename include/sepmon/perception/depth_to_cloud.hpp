@@ -16,16 +16,22 @@ namespace sepmon::perception {
 /// ranges are unusable.
 void validateCamera(const Camera& camera);
 
+class VoxelGrid;
+struct CellMask;
+
 /// Pixels whose points are known, before projecting them, to fall in masked voxel cells
 /// (CloudFuser's ray skip): per pixel a raw depth interval [lo, hi] (lo > hi: none), and a
-/// rectangle in ray space (x/z, y/z) inside which no pixel is skipped (the rays that can reach
-/// the mask's keep box). A skipped pixel leaves one VoxelGrid::kMaskedMarker point in the
-/// output in place of its run of masked points.
+/// rectangle in ray space (x/z, y/z), the rays that can reach the mask's keep box: there a
+/// pixel in its interval is projected and skipped when `grid` puts its point in a cell `mask`
+/// drops (outside the keep box). A skipped pixel leaves one VoxelGrid::kMaskedMarker point in
+/// the output in place of its run of masked points.
 struct RaySkip {
   std::vector<std::uint16_t> lo, hi;  // row-major, width * height; empty = no skipping
   bool all_rays = false;              // skip wherever the interval allows (nothing kept)
   bool none = true;                   // skip nowhere this frame
   float keep_x_min = 0.0f, keep_x_max = 0.0f, keep_y_min = 0.0f, keep_y_max = 0.0f;
+  const VoxelGrid* grid = nullptr;  // the grid and mask the intervals were checked against
+  const CellMask* mask = nullptr;
 };
 
 /// A crop box in float, tested as appendWorld tests its points (null box: everything).
