@@ -12,6 +12,7 @@ namespace sepmon::monitor::pmu {
 namespace {
 
 constexpr std::size_t B = kBlockTrials;
+constexpr std::size_t C = kBlockChunks;
 
 template <typename T>
 void grow(std::vector<T>& v, std::size_t n) {
@@ -32,6 +33,7 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   grow(human_ends, 3 * nh * B);
   grow(human_cores, 5 * nh * B);
   grow(link_min, static_cast<std::size_t>(std::max(frame.links, 1)) * B);
+  grow(global_min, B);
   grow(normals, 3 * B);
   grow(words, static_cast<std::size_t>(slotWordsSize(static_cast<int>(nq), kBlockTrials)));
   grow(outside, B);
@@ -39,6 +41,8 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   grow(robot_ready, nr);
   grow(human_ready, nh);
   grow(keypoint_reach, frame.keypoints.size());
+  grow(keypoint_chunk_reach, C * frame.keypoints.size());
+  grow(human_chunk_reach, C * nh);
   grow(block_kept, frame.pairs.size());
   count = trials;
   std::fill(outside.begin(), outside.begin() + static_cast<std::ptrdiff_t>(B), 0);
@@ -46,6 +50,7 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   std::fill(human_ready.begin(), human_ready.end(), 0);
   joints_ready = false;
   joint_reach = 0.0;
+  std::fill(joint_chunk_reach, joint_chunk_reach + C, 0.0);
   // Robot ends without joint draws are the same in every block of a frame: keep them.
   if (frame.joints_drawn || robot_stamp != frame.stamp || robot_frame != &frame) {
     std::fill(robot_ready.begin(), robot_ready.end(), 0);
@@ -110,8 +115,10 @@ void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t strea
   if (!frame.joints_drawn || ws.joints_ready) return;
   drawSlotNormals(seed, stream, kJointSlot, frame.nq, t0, ws.count, ws.joints.data(), kBlockTrials,
                   ws.words.data());
-  ws.joint_reach = std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials,
-                                         frame.k * frame.k, ws.count, ws.outside.data()));
+  ws.joint_reach =
+      std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials, frame.k * frame.k, ws.count,
+                            ws.outside.data(), ws.joint_chunk_reach));
+  for (double& r : ws.joint_chunk_reach) r = std::sqrt(r);
   ws.joints_ready = true;
 }
 
@@ -181,17 +188,27 @@ namespace {
 // bound; the robot: ‖G‖·max ‖z_q‖), a pair whose smallest distance exceeds the smallest
 // largest distance of its group in every trial of the block cannot be the group's minimum.
 // Valid only when no drawn input left the box (else the frame's pruning is void anyway).
+// Also the reaches per chunk (keypoints, and the human capsules from them) for the branch and
+// bound.
 void pruneBlock(const PmuFrame& frame, const Selection& selection, BlockWorkspace& ws) {
   const double hard = kKeypointDrawBound;
   for (std::size_t t = 0; t < frame.keypoints.size(); ++t) {
     const KeypointTerm& kt = frame.keypoints[t];
-    if (!ws.keypoint_ready[t]) {
-      ws.keypoint_reach[t] = kt.spread * hard;
+    double* chunk = ws.keypoint_chunk_reach.data() + t * C;
+    if (!ws.keypoint_ready[t] || kt.constant()) {
+      ws.keypoint_reach[t] = ws.keypoint_ready[t] ? 0.0 : kt.spread * hard;
+      std::fill(chunk, chunk + C, ws.keypoint_reach[t]);
       continue;
     }
     const double* x = ws.keypoints.data() + 3 * t * B;
-    ws.keypoint_reach[t] =
-        kt.constant() ? 0.0 : largestDisplacement(x, x + B, x + 2 * B, kt.mean, ws.count);
+    ws.keypoint_reach[t] = largestDisplacement(x, x + B, x + 2 * B, kt.mean, ws.count, chunk);
+  }
+  for (std::size_t h = 0; h < frame.humans.size(); ++h) {
+    const HumanTerm& ht = frame.humans[h];
+    const double* ra = ws.keypoint_chunk_reach.data() + static_cast<std::size_t>(ht.a) * C;
+    const double* rb = ws.keypoint_chunk_reach.data() + static_cast<std::size_t>(ht.b) * C;
+    for (std::size_t c = 0; c < C; ++c)
+      ws.human_chunk_reach[h * C + c] = humanReach(frame, ht, ra[c], rb[c]);
   }
   auto reach = [&](const PairTerm& p) {
     const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
@@ -234,23 +251,73 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
   if (fallback) sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
   const std::size_t np = frame.pairs.size();
   const bool block_pruning = !fallback && selection.pruned;
-  if (block_pruning) pruneBlock(frame, selection, ws);
-  // The robot ends and both capsules' cores only for the pairs the block evaluates.
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::fill(ws.link_min.begin(), ws.link_min.begin() + static_cast<std::ptrdiff_t>(frame.links * B),
-            kInf);
-  ws.pairs_evaluated = 0;
-  for (std::size_t i = 0; i < np; ++i) {
-    if (block_pruning ? !ws.block_kept[i] : (used && !selection.pair_kept[i])) continue;
-    const PairTerm& p = frame.pairs[i];
+  ws.pair_trials = 0;
+  // Per-link minima: every link's, exact; else only the global one (pruned for it alone).
+  const bool links_exact = !block_pruning || selection.per_link;
+  if (links_exact)
+    std::fill(ws.link_min.begin(),
+              ws.link_min.begin() + static_cast<std::ptrdiff_t>(frame.links * B), kInf);
+  else
+    std::fill(ws.global_min.begin(), ws.global_min.begin() + count, kInf);
+  // The robot ends and both capsules' cores only for the pairs the block evaluates.
+  auto evaluate = [&](const PairTerm& p, int first, int n, double* dmin) {
     const RobotTerm& rt = frame.robots[static_cast<std::size_t>(p.robot)];
     const HumanTerm& ht = frame.humans[static_cast<std::size_t>(p.human)];
     prepareRobot(frame, p.robot, ws);
     prepareHuman(frame, p.human, ws);
-    accumulatePairMinimum(ws.robotCore(p.robot), ws.humanCore(frame, p.human),
-                          rt.radius + ht.radius, count,
-                          ws.link_min.data() + static_cast<std::size_t>(rt.link) * B);
-    ++ws.pairs_evaluated;
+    accumulatePairMinimum(ws.robotCore(p.robot).at(first), ws.humanCore(frame, p.human).at(first),
+                          rt.radius + ht.radius, n, dmin + first);
+    ws.pair_trials += n;
+  };
+  if (!block_pruning) {
+    for (std::size_t i = 0; i < np; ++i) {
+      if (used && !selection.pair_kept[i]) continue;
+      const PairTerm& p = frame.pairs[i];
+      const int link = frame.robots[static_cast<std::size_t>(p.robot)].link;
+      evaluate(p, 0, count, ws.link_min.data() + static_cast<std::size_t>(link) * B);
+    }
+  } else {
+    pruneBlock(frame, selection, ws);
+    // Branch and bound, nearest pairs first: a chunk of trials skips pair p when p's smallest
+    // distance over the chunk (nominal − its reach there) exceeds every minimum of p's group
+    // found so far in the chunk's trials; the minima only decrease, so p is then not the
+    // group's minimum in any of them (margin: as the frame's pruning).
+    const int chunks = (count + kChunkTrials - 1) / kChunkTrials;
+    for (int i : frame.by_nominal) {
+      if (!ws.block_kept[static_cast<std::size_t>(i)]) continue;
+      const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
+      const RobotTerm& rt = frame.robots[static_cast<std::size_t>(p.robot)];
+      double* dmin = selection.per_link ? ws.link_min.data() + static_cast<std::size_t>(rt.link) * B
+                                        : ws.global_min.data();
+      const double* human = ws.human_chunk_reach.data() + static_cast<std::size_t>(p.human) * C;
+      int run = -1;  // first chunk of the current run of chunks to evaluate
+      for (int c = 0; c <= chunks; ++c) {
+        bool needed = false;
+        if (c < chunks) {
+          const int first = c * kChunkTrials;
+          const int n = std::min(kChunkTrials, count - first);
+          double largest = dmin[first];
+          for (int k = 1; k < n; ++k) largest = std::max(largest, dmin[first + k]);
+          const double bound =
+              p.nominal - (rt.spread * ws.joint_chunk_reach[c] + human[c]) - kPruneMargin;
+          needed = bound <= largest;
+        }
+        if (needed && run < 0) run = c;
+        if (!needed && run >= 0) {
+          const int first = run * kChunkTrials;
+          evaluate(p, first, std::min(c * kChunkTrials, count) - first, dmin);
+          run = -1;
+        }
+      }
+    }
+  }
+  if (links_exact) {
+    std::copy(ws.link_min.begin(), ws.link_min.begin() + count, ws.global_min.begin());
+    for (int l = 1; l < frame.links; ++l) {
+      const double* src = ws.link_min.data() + static_cast<std::size_t>(l) * B;
+      for (int i = 0; i < count; ++i) ws.global_min[i] = std::min(ws.global_min[i], src[i]);
+    }
   }
   return fallback;
 }

@@ -78,7 +78,7 @@ struct PmuEngine::Impl {
   std::vector<double> samples;  // global minimum (M), then link l at M + l·link_trials
   long link_trials = 0;         // of the current compute
   std::vector<unsigned char> block_fallback;
-  std::vector<int> block_pairs;  // pairs evaluated per block
+  std::vector<int> block_pairs;  // (pair, trial) distances evaluated per block
   std::vector<double> kept_global;
   std::vector<std::vector<double>> kept_links;
 
@@ -130,21 +130,29 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
                 pmu::evaluateFastBlock(frame, selection, options.seed, stream, first, count, ws)
                     ? 1
                     : 0;
-            block_pairs[static_cast<std::size_t>(b)] = ws.pairs_evaluated;
+            block_pairs[static_cast<std::size_t>(b)] = ws.pair_trials;
           } else {
             fcl[slot]->evaluate(frame, builder.links(), options.seed, stream, first, count,
                                 options.robot, ws);
-            block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size());
+            block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size()) * count;
           }
           double* g = global() + t0;
-          for (int i = 0; i < count; ++i) g[i] = std::numeric_limits<double>::infinity();
+          if (fast) {
+            std::copy(ws.global_min.begin(), ws.global_min.begin() + count, g);
+          } else {
+            for (int i = 0; i < count; ++i) g[i] = std::numeric_limits<double>::infinity();
+            for (int l = 0; l < links; ++l) {
+              const double* src =
+                  ws.link_min.data() + static_cast<std::size_t>(l) * pmu::kBlockTrials;
+              for (int i = 0; i < count; ++i) g[i] = std::min(g[i], src[i]);
+            }
+          }
           const int link_count =
               per_link ? static_cast<int>(std::min<long>(count, link_trials - t0)) : 0;
-          for (int l = 0; l < links; ++l) {
+          for (int l = 0; link_count > 0 && l < links; ++l) {
             const double* src =
                 ws.link_min.data() + static_cast<std::size_t>(l) * pmu::kBlockTrials;
-            for (int i = 0; i < count; ++i) g[i] = std::min(g[i], src[i]);
-            if (link_count > 0) std::copy(src, src + link_count, link(l) + t0);
+            std::copy(src, src + link_count, link(l) + t0);
           }
         }
       },
@@ -242,11 +250,7 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   im.runTrials(stream);
   for (unsigned char b : im.block_fallback) out.fallback_blocks += b;
   double pair_trials = 0.0;
-  for (std::size_t b = 0; b < im.block_pairs.size(); ++b)
-    pair_trials +=
-        static_cast<double>(im.block_pairs[b]) *
-        static_cast<double>(std::min<long>(
-            pmu::kBlockTrials, im.options.trials - static_cast<long>(b) * pmu::kBlockTrials));
+  for (int n : im.block_pairs) pair_trials += static_cast<double>(n);
   out.pairs_evaluated = pair_trials / static_cast<double>(im.options.trials);
 
   const pmu::PairTerm& closest = f.pairs[static_cast<std::size_t>(f.closest_pair)];

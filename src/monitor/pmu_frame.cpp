@@ -9,6 +9,7 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -185,6 +186,15 @@ void PmuFrameBuilder::build(const PmuInput& input, const PruneSettings& settings
   }
   for (std::size_t i = 1; i < frame.link_pairs.size(); ++i)
     frame.link_pairs[i] = std::max(frame.link_pairs[i], frame.link_pairs[i - 1]);
+  // The blocks' branch-and-bound visits the pairs nearest first (std::sort with the index as
+  // tie-break: deterministic and, unlike stable_sort, without a temporary buffer).
+  frame.by_nominal.resize(frame.pairs.size());
+  std::iota(frame.by_nominal.begin(), frame.by_nominal.end(), 0);
+  std::sort(frame.by_nominal.begin(), frame.by_nominal.end(), [&](int i, int j) {
+    const double di = frame.pairs[static_cast<std::size_t>(i)].nominal;
+    const double dj = frame.pairs[static_cast<std::size_t>(j)].nominal;
+    return di < dj || (di == dj && i < j);
+  });
 
   select(settings, true, frame, frame.per_link);
   select(settings, false, frame, frame.global);
@@ -249,18 +259,19 @@ void PmuFrameBuilder::linearise(PmuFrame& frame) {
   }
 }
 
+double humanReach(const PmuFrame& frame, const HumanTerm& h, double reach_a, double reach_b) {
+  if (!(h.extension > 0.0)) return std::max(reach_a, reach_b);
+  // e = b + ext·u with u = (b − a)/|b − a|: |Δu| ≤ min(2, 2·|Δ(b − a)|/|b − a|).
+  const double bone = (frame.keypoints[static_cast<std::size_t>(h.a)].mean -
+                       frame.keypoints[static_cast<std::size_t>(h.b)].mean)
+                          .norm();
+  return reach_b + h.extension * std::min(2.0, 2.0 * (reach_a + reach_b) / bone);
+}
+
 double pairReach(const PmuFrame& frame, const PairTerm& p, double reach_a, double reach_b,
                  double reach_robot) {
-  const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
-  double human = std::max(reach_a, reach_b);
-  if (h.extension > 0.0) {
-    // e = b + ext·u with u = (b − a)/|b − a|: |Δu| ≤ min(2, 2·|Δ(b − a)|/|b − a|).
-    const double bone = (frame.keypoints[static_cast<std::size_t>(h.a)].mean -
-                         frame.keypoints[static_cast<std::size_t>(h.b)].mean)
-                            .norm();
-    human = reach_b + h.extension * std::min(2.0, 2.0 * (reach_a + reach_b) / bone);
-  }
-  return reach_robot + human;
+  return reach_robot +
+         humanReach(frame, frame.humans[static_cast<std::size_t>(p.human)], reach_a, reach_b);
 }
 
 void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFrame& frame,

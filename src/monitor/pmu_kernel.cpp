@@ -163,6 +163,15 @@ double largestOf(const double* v, int n) {
   return m;
 }
 
+// out[k] = the largest of v over trials k·kChunkTrials … (k + 1)·kChunkTrials − 1 (< n);
+// returns the number of chunks.
+int chunkLargest(const double* v, int n, double* out) {
+  int k = 0;
+  for (int start = 0; start < n; start += kChunkTrials, ++k)
+    out[k] = largestOf(v + start, std::min(kChunkTrials, n - start));
+  return k;
+}
+
 }  // namespace
 
 void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double* z1,
@@ -172,25 +181,32 @@ void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double
              L(2, 0), L(2, 1), L(2, 2), z0, z1, z2, box_sq, n, x, y, z, outside);
 }
 
-double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside) {
+double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside,
+                   double* chunk_largest_sq) {
   // Squares accumulated in a stack buffer of one block at a time.
   constexpr int kChunk = 256;
+  assert(chunk_largest_sq == nullptr || n <= kChunk);
   double acc[kChunk];
   double largest = 0.0;
   for (int start = 0; start < n; start += kChunk) {
     const int m = std::min(kChunk, n - start);
     outsideLoop(z + start, nz, ld, box_sq, m, acc, outside + start);
     largest = std::max(largest, largestOf(acc, m));
+    if (chunk_largest_sq) chunkLargest(acc, m, chunk_largest_sq);
   }
   return largest;
 }
 
-double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c,
-                           int n) {
+double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c, int n,
+                           double* chunk_largest) {
   constexpr int kChunk = 256;
   assert(n <= kChunk);
   double sq[kChunk];
   displacementLoop(x, y, z, c.x(), c.y(), c.z(), n, sq);
+  if (chunk_largest) {
+    const int chunks = chunkLargest(sq, n, chunk_largest);
+    for (int k = 0; k < chunks; ++k) chunk_largest[k] = std::sqrt(chunk_largest[k]);
+  }
   return std::sqrt(largestOf(sq, n));
 }
 

@@ -11,6 +11,9 @@ namespace sepmon::monitor::pmu {
 
 /// Trials per block: 256 keeps one pair's 16 arrays (≈ 32 KB) in L1.
 inline constexpr int kBlockTrials = 256;
+/// Chunks of kChunkTrials per block: the branch-and-bound's unit (docs/pmu.md §3).
+inline constexpr int kBlockChunks = kBlockTrials / kChunkTrials;
+static_assert(kBlockTrials % kChunkTrials == 0, "a block is whole chunks");
 
 /// Per-thread buffers for one block; grows to the largest frame seen, then allocates nothing.
 struct BlockWorkspace {
@@ -22,16 +25,20 @@ struct BlockWorkspace {
   std::vector<double> human_ends;      // [(3·h + c)·B + i]: extension end of HumanTerm h
   std::vector<double> human_cores;     // [(5·h + c)·B + i]: d, |d|², 1/|d|² of HumanTerm h
   std::vector<double> link_min;        // [l·B + i]
+  std::vector<double> global_min;      // [i]: the fast block's global minimum
   std::vector<double> normals;         // scratch: 3·B
   std::vector<std::uint64_t> words;    // scratch for the Philox words
   std::vector<unsigned char> outside;  // [i]: a drawn input group left the box ‖z‖ ≤ k
-  std::vector<unsigned char> keypoint_ready;  // [t]: KeypointTerm t holds this block's values
-  std::vector<unsigned char> robot_ready;     // [r]: RobotTerm r's ends and core are set
-  std::vector<unsigned char> human_ready;     // [h]: HumanTerm h's end and core are set
-  std::vector<double> keypoint_reach;         // [t]: max displacement of KeypointTerm t, m
-  std::vector<unsigned char> block_kept;      // [p]: pair p evaluated in this block
-  double joint_reach = 0.0;                   // max ‖z_q‖ over the block's trials
-  int pairs_evaluated = 0;                    // pairs the last fast block evaluated
+  std::vector<unsigned char> keypoint_ready;    // [t]: KeypointTerm t holds this block's values
+  std::vector<unsigned char> robot_ready;       // [r]: RobotTerm r's ends and core are set
+  std::vector<unsigned char> human_ready;       // [h]: HumanTerm h's end and core are set
+  std::vector<double> keypoint_reach;           // [t]: max displacement of KeypointTerm t, m
+  std::vector<double> keypoint_chunk_reach;     // [t·kBlockChunks + c]: the same per chunk c
+  std::vector<double> human_chunk_reach;        // [h·kBlockChunks + c]: humanReach per chunk c
+  std::vector<unsigned char> block_kept;        // [p]: pair p evaluated in this block
+  double joint_reach = 0.0;                     // max ‖z_q‖ over the block's trials
+  double joint_chunk_reach[kBlockChunks] = {};  // max ‖z_q‖ per chunk
+  int pair_trials = 0;  // (pair, trial) distances the last fast block evaluated
   bool joints_ready = false;
   std::uint64_t robot_stamp = 0;  // frame whose constant robot ends are cached
   const PmuFrame* robot_frame = nullptr;
@@ -62,10 +69,13 @@ void prepareHuman(const PmuFrame& frame, int h, BlockWorkspace& ws);
 /// prepareHuman for every human term (the FCL engine's block).
 void prepareHumans(const PmuFrame& frame, BlockWorkspace& ws);
 
-/// The fast engine on one block: per-link minima over the pairs `selection` keeps, pruned
-/// further with the block's own largest displacements (exact: docs/pmu.md §3), or over every
-/// pair when a drawn input left the box (then every input is drawn). Writes link_min (+inf
-/// for links without a kept pair) and pairs_evaluated; returns true when the block fell back.
+/// The fast engine on one block: the minima of the groups of `selection` (per link, or only
+/// the global one) over the pairs it keeps, pruned further with the block's own largest
+/// displacements and then by branch and bound, nearest pairs first, per chunk of
+/// kChunkTrials trials against the minima found so far (exact: docs/pmu.md §3); or over every
+/// pair when a drawn input left the box (then every input is drawn). Writes global_min, and
+/// link_min (+inf for links without a kept pair) when selection.per_link or on a fallback,
+/// and pair_trials; returns true when the block fell back.
 bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::uint64_t seed,
                        std::uint64_t stream, std::uint64_t t0, int count, BlockWorkspace& ws);
 

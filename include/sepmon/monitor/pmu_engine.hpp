@@ -102,8 +102,8 @@ struct PmuResult {
   int inputs_sampled = 0;     // drawn per trial in the trials with per-link minima
   int inputs_sampled_global = 0;  // in the trials with the global minimum only
   long fallback_blocks = 0;       // blocks evaluated unpruned: a draw left the k-sigma box
-  double pairs_evaluated = 0.0;   // pairs evaluated per trial, mean over the blocks (after the
-                                  // blocks' own pruning; fast engine)
+  double pairs_evaluated = 0.0;   // pair distances evaluated per trial (after the blocks'
+                                  // pruning and branch and bound; fast engine)
   PmuGuf guf;
 };
 

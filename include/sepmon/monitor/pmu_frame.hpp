@@ -77,6 +77,9 @@ struct PmuFrame;
 /// reach_b + ext·min(2, 2·(reach_a + reach_b)/|p̂_b − p̂_a|)).
 double pairReach(const PmuFrame& frame, const PairTerm& p, double reach_a, double reach_b,
                  double reach_robot);
+/// The human capsule's part of pairReach: its ends' largest displacement for keypoint reaches
+/// reach_a, reach_b (pairReach = reach_robot + humanReach).
+double humanReach(const PmuFrame& frame, const HumanTerm& h, double reach_a, double reach_b);
 
 struct PmuFrame {
   std::vector<KeypointTerm> keypoints;
@@ -84,7 +87,8 @@ struct PmuFrame {
   std::vector<RobotTerm> robots;  // grouped by link, in link order
   std::vector<PairTerm> pairs;    // link i's pairs: [link_pairs[i], link_pairs[i + 1])
   std::vector<int> link_pairs;
-  int links = 0;  // collision links
+  std::vector<int> by_nominal;  // pair indices by increasing nominal distance (index on ties)
+  int links = 0;                // collision links
   int nq = 0;
   bool joints_drawn = false;  // some σ_q > 0: nq normals per trial
   VecX q;                     // q̂

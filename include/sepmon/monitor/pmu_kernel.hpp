@@ -6,6 +6,10 @@
 
 namespace sepmon::monitor::pmu {
 
+/// Trials per chunk of the fast engine's branch-and-bound (two AVX-512 vectors of doubles):
+/// the unit in which a block skips a pair (docs/pmu.md §3).
+inline constexpr int kChunkTrials = 16;
+
 /// Core segments a–b of one capsule over a block of trials: a = (ax[i], ay[i], az[i]).
 struct SegmentBlock {
   const double* ax = nullptr;
@@ -27,6 +31,10 @@ struct CoreBlock {
   const double* dz = nullptr;
   const double* len_sq = nullptr;
   const double* inv_len_sq = nullptr;
+  /// The same core from trial i on.
+  CoreBlock at(int i) const {
+    return {ax + i, ay + i, az + i, dx + i, dy + i, dz + i, len_sq + i, inv_len_sq + i};
+  }
 };
 
 /// Fills d, |d|², 1/|d|² of `segment` (n trials) into out[0 … 4] (5 arrays of n).
@@ -54,10 +62,14 @@ void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double
                  unsigned char* outside);
 
 /// outside[i] |= (Σ_j z[j·ld + i]² > box_sq) for nz normals per trial; returns max_i Σ_j z².
-double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside);
+/// With chunk_largest_sq (n ≤ 256), also max Σ_j z² over each kChunkTrials trials.
+double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside,
+                   double* chunk_largest_sq = nullptr);
 
 /// max_i |(x_i, y_i, z_i) − c| over n ≤ 256 trials: the block's largest displacement from c.
-double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c, int n);
+/// With chunk_largest, also the largest over each kChunkTrials trials (⌈n/16⌉ values).
+double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c, int n,
+                           double* chunk_largest = nullptr);
 
 /// Scalar twin of the kernel (same formulas) for single evaluations: |core distance|.
 double segmentDistance(const Vec3& a1, const Vec3& b1, const Vec3& a2, const Vec3& b2);

@@ -164,6 +164,50 @@ TEST(PmuEnginesAgreeTest, PruningDoesNotChangeASingleSample) {
   EXPECT_TRUE(global_only.result.links.empty());
 }
 
+TEST(PmuEnginesAgreeTest, BranchAndBoundKeepsEveryTrialsMinimumAmongNearTies) {
+  // Both arms stretched forward at shoulder height towards the end of a rod: the left and the
+  // right hand (and forearm) are 2 mm apart in nominal distance, so with σ = 1 cm either side
+  // is the minimum in many trials. The blocks skip a pair per chunk of trials only when it
+  // cannot be the minimum there; skipping a minimum would change that trial's sample.
+  const geometry::RobotModel rod = test::testRod(1.0, 0.04, 1.46);
+  std::vector<Vec3> p = standingPerson(1.2, 0.002);
+  for (int shoulder : {2, 5}) {
+    p[static_cast<std::size_t>(shoulder) + 1] =
+        p[static_cast<std::size_t>(shoulder)] + Vec3(-0.25, 0, 0);
+    p[static_cast<std::size_t>(shoulder) + 2] =
+        p[static_cast<std::size_t>(shoulder)] + Vec3(-0.5, 0, 0);
+  }
+  const PmuInput both = personInput(p, 0.01, VecX::Zero(0), 0.0);
+  PmuOptions options;
+  options.trials = 4096;
+  options.link_trials = 1024;  // per-link blocks and global-only blocks
+  // The tie is real: without one arm (its wrist missing) the samples change in many trials.
+  const EngineRun full = run(rod, options, both);
+  for (int wrist : {4, 7}) {
+    PmuInput one = both;
+    one.valid[static_cast<std::size_t>(wrist)] = false;
+    const EngineRun without = run(rod, options, one);
+    long changed = 0;
+    for (std::size_t t = 0; t < full.global.size(); ++t)
+      changed += without.global[t] != full.global[t] ? 1 : 0;
+    EXPECT_GT(changed, options.trials / 5) << "wrist " << wrist;
+  }
+  const PmuInput scenes[] = {both, reachingPerson(0.01, 0.005), test::ur10eScene(0),
+                             test::ur10eScene(1), test::ur10eScene(2)};
+  const geometry::RobotModel arm = testArm();
+  const geometry::RobotModel ur = test::ur10e();
+  const geometry::RobotModel* models[] = {&rod, &arm, &ur, &ur, &ur};
+  for (std::size_t s = 0; s < std::size(scenes); ++s) {
+    options.prune = false;
+    const EngineRun all = run(*models[s], options, scenes[s]);
+    options.prune = true;
+    const EngineRun pruned = run(*models[s], options, scenes[s]);
+    EXPECT_EQ(pruned.global, all.global) << "scene " << s;
+    EXPECT_EQ(pruned.links, all.links) << "scene " << s;
+    EXPECT_LT(pruned.result.pairs_evaluated, pruned.result.pairs_kept_global) << "scene " << s;
+  }
+}
+
 TEST(PmuEnginesAgreeTest, PruningSkipsTheDrawsOfFarSegments) {
   // Standing upright 0.8 m away: the head is ≥ 1 m from every link, so its keypoints (nose,
   // ears) need not be drawn; the others are drawn for the links they are near.
