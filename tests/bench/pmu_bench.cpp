@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <random>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -18,7 +19,9 @@
 #include "sepmon/geometry/robot_model.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
 #include "sepmon/monitor/pmu_sampler.hpp"
+#include "sepmon/monitor/pmu_statistics.hpp"
 #include "sepmon/uncertainty/random_stream.hpp"
+#include "sepmon/uncertainty/sample_statistics.hpp"
 
 namespace {
 
@@ -120,6 +123,33 @@ void BM_RandomStreamNormals(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n * kBlock);
 }
 BENCHMARK(BM_RandomStreamNormals)->Arg(3)->Arg(6);
+
+// The summary of M distance samples (mean, u, the symmetric and the shortest 95 % interval,
+// P(d <= lambda)): the engine's partial ordering (arg 1) against the uncertainty library's
+// full sort (arg 0), on the same skewed samples. M: 10^5 (global) and 10^4 (per link).
+void BM_SummarizeDistance(benchmark::State& state) {
+  const long m = state.range(0);
+  const bool partial = state.range(1) != 0;
+  std::mt19937_64 gen(7);
+  std::gamma_distribution<double> g(3.0, 0.01);
+  std::vector<double> source(static_cast<std::size_t>(m)), work;
+  for (double& x : source) x = 0.2 + g(gen);
+  for (auto _ : state) {
+    work = source;
+    if (partial) {
+      benchmark::DoNotOptimize(monitor::pmu::summarizeDistance(work.data(), m, 0.95, 0.21, 0.2));
+    } else {
+      sepmon::uncertainty::SummaryOptions options;
+      options.lambda = 0.21;
+      benchmark::DoNotOptimize(sepmon::uncertainty::summarizeSamples(
+          Eigen::Map<Eigen::VectorXd>(work.data(), m), options));
+    }
+  }
+}
+BENCHMARK(BM_SummarizeDistance)
+    ->ArgNames({"M", "partial"})
+    ->ArgsProduct({{10000, 100000}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
 
 // Prints the console table, then FCL ÷ fast time per trial for every scene and thread count.
 class RatioReporter : public benchmark::ConsoleReporter {

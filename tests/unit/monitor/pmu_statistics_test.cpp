@@ -49,23 +49,25 @@ TEST(PmuStatisticsTest, EqualsTheFullSortSummaryOfTheUncertaintyLibrary) {
 
 TEST(PmuStatisticsTest, TiesAndSortedInputGiveTheFullSortAnswerToo) {
   // Atoms (40 % of the samples share one value, the contact distance 0) and sorted or reversed
-  // input: the subsample pivots are then off or tied, and the fallback must take over.
-  const long m = 100000;
-  std::vector<double> atoms = skewedSamples(m, 11);
-  for (long i = 0; i < m; i += 5) atoms[i] = atoms[i + 1] = 0.0;
-  std::vector<double> sorted = skewedSamples(m, 12);
-  std::sort(sorted.begin(), sorted.end());
-  std::vector<double> reversed(sorted.rbegin(), sorted.rend());
-  std::vector<double> constant(m, 0.25);
-  for (std::vector<double>* v : {&atoms, &sorted, &reversed, &constant}) {
-    Eigen::VectorXd full = Eigen::Map<Eigen::VectorXd>(v->data(), m);
-    const uncertainty::SampleSummary ref = uncertainty::summarizeSamples(full);
-    const PmuSummary s = summarizeDistance(v->data(), m, 0.95, 0.1, 0.0);
-    EXPECT_EQ(s.lo, ref.symmetric.low);
-    EXPECT_EQ(s.hi, ref.symmetric.high);
-    EXPECT_EQ(s.shortest_lo, ref.shortest.low);
-    EXPECT_EQ(s.shortest_hi, ref.shortest.high);
-    EXPECT_NEAR(s.u, ref.standard_uncertainty, 1e-14);
+  // input: the subsample pivots are then off or tied, and the fallback must take over. Both
+  // subsample sizes: 2048 (the global summary's M = 10^5) and 512 (the per-link 10^4).
+  for (const long m : {100000L, 10000L}) {
+    std::vector<double> atoms = skewedSamples(m, 11);
+    for (long i = 0; i < m; i += 5) atoms[i] = atoms[i + 1] = 0.0;
+    std::vector<double> sorted = skewedSamples(m, 12);
+    std::sort(sorted.begin(), sorted.end());
+    std::vector<double> reversed(sorted.rbegin(), sorted.rend());
+    std::vector<double> constant(m, 0.25);
+    for (std::vector<double>* v : {&atoms, &sorted, &reversed, &constant}) {
+      Eigen::VectorXd full = Eigen::Map<Eigen::VectorXd>(v->data(), m);
+      const uncertainty::SampleSummary ref = uncertainty::summarizeSamples(full);
+      const PmuSummary s = summarizeDistance(v->data(), m, 0.95, 0.1, 0.0);
+      EXPECT_EQ(s.lo, ref.symmetric.low);
+      EXPECT_EQ(s.hi, ref.symmetric.high);
+      EXPECT_EQ(s.shortest_lo, ref.shortest.low);
+      EXPECT_EQ(s.shortest_hi, ref.shortest.high);
+      EXPECT_NEAR(s.u, ref.standard_uncertainty, 1e-14) << m;
+    }
   }
 }
 
