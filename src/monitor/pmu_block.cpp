@@ -59,6 +59,19 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   }
 }
 
+void BlockWorkspace::globalFromLinks(const PmuFrame& frame) {
+  if (frame.links < 1) {
+    std::fill(global_min.begin(), global_min.begin() + count,
+              std::numeric_limits<double>::infinity());
+    return;
+  }
+  std::copy(link_min.begin(), link_min.begin() + count, global_min.begin());
+  for (int l = 1; l < frame.links; ++l) {
+    const double* src = link_min.data() + static_cast<std::size_t>(l) * B;
+    for (int i = 0; i < count; ++i) global_min[i] = std::min(global_min[i], src[i]);
+  }
+}
+
 SegmentBlock BlockWorkspace::humanSegment(const PmuFrame& frame, int h) const {
   const HumanTerm& term = frame.humans[static_cast<std::size_t>(h)];
   const double* kb = keypoints.data() + 3 * static_cast<std::size_t>(term.b) * B;
@@ -312,13 +325,7 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
       }
     }
   }
-  if (links_exact) {
-    std::copy(ws.link_min.begin(), ws.link_min.begin() + count, ws.global_min.begin());
-    for (int l = 1; l < frame.links; ++l) {
-      const double* src = ws.link_min.data() + static_cast<std::size_t>(l) * B;
-      for (int i = 0; i < count; ++i) ws.global_min[i] = std::min(ws.global_min[i], src[i]);
-    }
-  }
+  if (links_exact) ws.globalFromLinks(frame);
   return fallback;
 }
 

@@ -135,18 +135,9 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
             fcl[slot]->evaluate(frame, builder.links(), options.seed, stream, first, count,
                                 options.robot, ws);
             block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size()) * count;
+            ws.globalFromLinks(frame);
           }
-          double* g = global() + t0;
-          if (fast) {
-            std::copy(ws.global_min.begin(), ws.global_min.begin() + count, g);
-          } else {
-            for (int i = 0; i < count; ++i) g[i] = std::numeric_limits<double>::infinity();
-            for (int l = 0; l < links; ++l) {
-              const double* src =
-                  ws.link_min.data() + static_cast<std::size_t>(l) * pmu::kBlockTrials;
-              for (int i = 0; i < count; ++i) g[i] = std::min(g[i], src[i]);
-            }
-          }
+          std::copy(ws.global_min.begin(), ws.global_min.begin() + count, global() + t0);
           const int link_count =
               per_link ? static_cast<int>(std::min<long>(count, link_trials - t0)) : 0;
           for (int l = 0; link_count > 0 && l < links; ++l) {

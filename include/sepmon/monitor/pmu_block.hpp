@@ -50,6 +50,8 @@ struct BlockWorkspace {
   SegmentBlock robotSegment(int r) const;
   CoreBlock humanCore(const PmuFrame& frame, int h) const;
   CoreBlock robotCore(int r) const;
+  /// global_min of the block's trials from link_min: the smallest over the frame's links.
+  void globalFromLinks(const PmuFrame& frame);
 };
 
 /// Draws (or fills, for constant keypoints) the keypoint terms of trials t0 … t0 + count − 1
