@@ -159,7 +159,6 @@ void CloudFuser::keepRays(std::size_t i) {
   const std::optional<Aabb> keep = filter_.voxelGrid()->mask()->keptWorldBox(0.01);
   skip.grid = filter_.voxelGrid();
   skip.mask = filter_.voxelGrid()->mask();
-  skip.none = false;
   skip.all_rays = !keep;
   if (!keep) return;
   const Isometry3 T_camera_world = cameras_[i].T_world_camera.inverse();

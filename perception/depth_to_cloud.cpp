@@ -159,7 +159,7 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
   const Intrinsics& k = camera_.intrinsics;
   const FloatCrop crop(crop_world);
   const std::size_t pixels = static_cast<std::size_t>(k.width) * k.height;
-  const bool skipping = skip != nullptr && !skip->none && skip->lo.size() == pixels;
+  const bool skipping = skip != nullptr && skip->lo.size() == pixels;
   const float nan = std::numeric_limits<float>::quiet_NaN();
 
   std::size_t n = out.size();

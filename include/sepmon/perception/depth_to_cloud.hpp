@@ -28,7 +28,6 @@ struct CellMask;
 struct RaySkip {
   std::vector<std::uint16_t> lo, hi;  // row-major, width * height; empty = no skipping
   bool all_rays = false;              // skip wherever the interval allows (nothing kept)
-  bool none = true;                   // skip nowhere this frame
   float keep_x_min = 0.0f, keep_x_max = 0.0f, keep_y_min = 0.0f, keep_y_max = 0.0f;
   const VoxelGrid* grid = nullptr;  // the grid and mask the intervals were checked against
   const CellMask* mask = nullptr;
