@@ -36,7 +36,6 @@ void readPmu(const YamlMap& m, PmuOptions& p) {
       m.fail("engine", "must be 'fast' or 'fcl'");
     }
   }
-  p.prune_sigma = m.number("prune_sigma", p.prune_sigma, 3.0, 40.0);
   p.per_link = m.boolean("per_link", p.per_link);
   p.link_trials = m.integer("link_trials", p.link_trials, 0, 100000000);
   p.guf = m.boolean("guf", p.guf);

@@ -36,20 +36,19 @@ void BlockWorkspace::begin(const PmuFrame& frame, int trials) {
   grow(global_min, B);
   grow(normals, 3 * B);
   grow(words, static_cast<std::size_t>(slotWordsSize(static_cast<int>(nq), kBlockTrials)));
-  grow(outside, B);
   grow(keypoint_ready, frame.keypoints.size());
   grow(robot_ready, nr);
   grow(human_ready, nh);
-  grow(keypoint_reach, frame.keypoints.size());
   grow(keypoint_chunk_reach, C * frame.keypoints.size());
   grow(human_chunk_reach, C * nh);
-  grow(block_kept, frame.pairs.size());
+  grow(human_reach_of, nh);
+  grow(chunk_largest, C * static_cast<std::size_t>(std::max(frame.links, 1)));
   count = trials;
-  std::fill(outside.begin(), outside.begin() + static_cast<std::ptrdiff_t>(B), 0);
   std::fill(keypoint_ready.begin(), keypoint_ready.end(), 0);
   std::fill(human_ready.begin(), human_ready.end(), 0);
+  std::fill(human_reach_of.begin(), human_reach_of.end(), 0);
   joints_ready = false;
-  joint_reach = 0.0;
+  keypoints_drawn = 0;
   std::fill(joint_chunk_reach, joint_chunk_reach + C, 0.0);
   // Robot ends without joint draws are the same in every block of a frame: keep them.
   if (frame.joints_drawn || robot_stamp != frame.stamp || robot_frame != &frame) {
@@ -100,27 +99,37 @@ CoreBlock BlockWorkspace::robotCore(int r) const {
   return {s.ax, s.ay, s.az, c, c + B, c + 2 * B, c + 3 * B, c + 4 * B};
 }
 
-void sampleKeypoints(const PmuFrame& frame, const Selection* selection, std::uint64_t seed,
-                     std::uint64_t stream, std::uint64_t t0, BlockWorkspace& ws) {
+namespace {
+
+// Keypoint term t over the block: drawn, or filled for a constant keypoint; with its largest
+// displacement per chunk.
+void drawKeypoint(const PmuFrame& frame, std::size_t t, std::uint64_t seed, std::uint64_t stream,
+                  std::uint64_t t0, BlockWorkspace& ws) {
   const int n = ws.count;
-  const double box_sq = frame.k * frame.k;
-  for (std::size_t t = 0; t < frame.keypoints.size(); ++t) {
-    const KeypointTerm& kt = frame.keypoints[t];
-    if (ws.keypoint_ready[t]) continue;
-    if (selection && !selection->keypoint_drawn[t] && !kt.constant()) continue;
-    double* x = ws.keypoints.data() + 3 * t * B;
-    if (kt.constant()) {
-      std::fill(x, x + n, kt.mean.x());
-      std::fill(x + B, x + B + n, kt.mean.y());
-      std::fill(x + 2 * B, x + 2 * B + n, kt.mean.z());
-    } else {
-      double* z = ws.normals.data();
-      drawSlotNormals(seed, stream, kt.keypoint, 3, t0, n, z, kBlockTrials, ws.words.data());
-      affineDraws(kt.mean, kt.factor, z, z + B, z + 2 * B, box_sq, n, x, x + B, x + 2 * B,
-                  ws.outside.data());
-    }
-    ws.keypoint_ready[t] = 1;
+  const KeypointTerm& kt = frame.keypoints[t];
+  double* x = ws.keypoints.data() + 3 * t * B;
+  double* reach = ws.keypoint_chunk_reach.data() + t * C;
+  if (kt.constant()) {
+    std::fill(x, x + n, kt.mean.x());
+    std::fill(x + B, x + B + n, kt.mean.y());
+    std::fill(x + 2 * B, x + 2 * B + n, kt.mean.z());
+    std::fill(reach, reach + C, 0.0);
+  } else {
+    double* z = ws.normals.data();
+    drawSlotNormals(seed, stream, kt.keypoint, 3, t0, n, z, kBlockTrials, ws.words.data());
+    affineDraws(kt.mean, kt.factor, z, z + B, z + 2 * B, kKeypointRadius, n, x, x + B, x + 2 * B);
+    largestDisplacement(x, x + B, x + 2 * B, kt.mean, n, reach);
+    ++ws.keypoints_drawn;
   }
+  ws.keypoint_ready[t] = 1;
+}
+
+}  // namespace
+
+void sampleKeypoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream,
+                     std::uint64_t t0, BlockWorkspace& ws) {
+  for (std::size_t t = 0; t < frame.keypoints.size(); ++t)
+    if (!ws.keypoint_ready[t]) drawKeypoint(frame, t, seed, stream, t0, ws);
 }
 
 void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t stream, std::uint64_t t0,
@@ -128,9 +137,7 @@ void sampleJoints(const PmuFrame& frame, std::uint64_t seed, std::uint64_t strea
   if (!frame.joints_drawn || ws.joints_ready) return;
   drawSlotNormals(seed, stream, kJointSlot, frame.nq, t0, ws.count, ws.joints.data(), kBlockTrials,
                   ws.words.data());
-  ws.joint_reach =
-      std::sqrt(markOutside(ws.joints.data(), frame.nq, kBlockTrials, frame.k * frame.k, ws.count,
-                            ws.outside.data(), ws.joint_chunk_reach));
+  largestSquaredNorm(ws.joints.data(), frame.nq, kBlockTrials, ws.count, ws.joint_chunk_reach);
   for (double& r : ws.joint_chunk_reach) r = std::sqrt(r);
   ws.joints_ready = true;
 }
@@ -196,78 +203,38 @@ void prepareHumans(const PmuFrame& frame, BlockWorkspace& ws) {
 
 namespace {
 
-// The block's own pruning among the pairs `selection` keeps: with every input's largest
-// displacement in this block (drawn keypoints: measured; undrawn ones: the sampler's hard
-// bound; the robot: ‖G‖·max ‖z_q‖), a pair whose smallest distance exceeds the smallest
-// largest distance of its group in every trial of the block cannot be the group's minimum.
-// Valid only when no drawn input left the box (else the frame's pruning is void anyway).
-// Also the reaches per chunk (keypoints, and the human capsules from them) for the branch and
-// bound.
-void pruneBlock(const PmuFrame& frame, const Selection& selection, BlockWorkspace& ws) {
-  const double hard = kKeypointDrawBound;
-  for (std::size_t t = 0; t < frame.keypoints.size(); ++t) {
-    const KeypointTerm& kt = frame.keypoints[t];
-    double* chunk = ws.keypoint_chunk_reach.data() + t * C;
-    if (!ws.keypoint_ready[t] || kt.constant()) {
-      ws.keypoint_reach[t] = ws.keypoint_ready[t] ? 0.0 : kt.spread * hard;
-      std::fill(chunk, chunk + C, ws.keypoint_reach[t]);
-      continue;
-    }
-    const double* x = ws.keypoints.data() + 3 * t * B;
-    ws.keypoint_reach[t] = largestDisplacement(x, x + B, x + 2 * B, kt.mean, ws.count, chunk);
-  }
-  for (std::size_t h = 0; h < frame.humans.size(); ++h) {
-    const HumanTerm& ht = frame.humans[h];
-    const double* ra = ws.keypoint_chunk_reach.data() + static_cast<std::size_t>(ht.a) * C;
-    const double* rb = ws.keypoint_chunk_reach.data() + static_cast<std::size_t>(ht.b) * C;
-    for (std::size_t c = 0; c < C; ++c)
-      ws.human_chunk_reach[h * C + c] = humanReach(frame, ht, ra[c], rb[c]);
-  }
-  auto reach = [&](const PairTerm& p) {
-    const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
-    return pairReach(frame, p, ws.keypoint_reach[static_cast<std::size_t>(h.a)],
-                     ws.keypoint_reach[static_cast<std::size_t>(h.b)],
-                     frame.robots[static_cast<std::size_t>(p.robot)].spread * ws.joint_reach);
-  };
-  const int np = static_cast<int>(frame.pairs.size());
-  const int groups = selection.per_link ? frame.links : 1;
-  for (int g = 0; g < groups; ++g) {
-    const int begin = selection.per_link ? frame.link_pairs[static_cast<std::size_t>(g)] : 0;
-    const int end = selection.per_link ? frame.link_pairs[static_cast<std::size_t>(g) + 1] : np;
-    double limit = std::numeric_limits<double>::infinity();
-    for (int i = begin; i < end; ++i) {
-      if (!selection.pair_kept[static_cast<std::size_t>(i)]) continue;
-      const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
-      limit = std::min(limit, p.nominal + reach(p));
-    }
-    limit += kPruneMargin;
-    for (int i = begin; i < end; ++i) {
-      const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
-      ws.block_kept[static_cast<std::size_t>(i)] =
-          selection.pair_kept[static_cast<std::size_t>(i)] && p.nominal - reach(p) <= limit;
-    }
-  }
+// humanReach of human term h per chunk, from its ends' measured reaches where they are drawn
+// and their hard reach where not; recomputed when one of its ends has been drawn since.
+const double* humanChunkReach(const PmuFrame& frame, int h, BlockWorkspace& ws) {
+  const auto hi = static_cast<std::size_t>(h);
+  const HumanTerm& ht = frame.humans[hi];
+  const auto a = static_cast<std::size_t>(ht.a), b = static_cast<std::size_t>(ht.b);
+  const auto state = static_cast<unsigned char>(1 + ws.keypoint_ready[a] + ws.keypoint_ready[b]);
+  double* out = ws.human_chunk_reach.data() + hi * C;
+  if (ws.human_reach_of[hi] == state) return out;
+  const double* ra = ws.keypoint_chunk_reach.data() + a * C;
+  const double* rb = ws.keypoint_chunk_reach.data() + b * C;
+  const double hard_a = frame.keypoints[a].hardReach(), hard_b = frame.keypoints[b].hardReach();
+  for (std::size_t c = 0; c < C; ++c)
+    out[c] = humanReach(frame, ht, ws.keypoint_ready[a] ? ra[c] : hard_a,
+                        ws.keypoint_ready[b] ? rb[c] : hard_b);
+  ws.human_reach_of[hi] = state;
+  return out;
 }
 
 }  // namespace
 
-bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::uint64_t seed,
+void evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::uint64_t seed,
                        std::uint64_t stream, std::uint64_t t0, int count, BlockWorkspace& ws) {
   ws.begin(frame, count);
-  sampleKeypoints(frame, &selection, seed, stream, t0, ws);
   sampleJoints(frame, seed, stream, t0, ws);
-  const bool fallback = std::any_of(ws.outside.begin(), ws.outside.begin() + count,
-                                    [](unsigned char o) { return o != 0; });
-  // A drawn input left the box: the pruning bounds do not hold for this block, so it is
-  // evaluated exactly as the unpruned engine would (every input drawn, every pair).
-  const Selection* used = fallback ? nullptr : &selection;
-  if (fallback) sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
+  const bool pruning = selection.pruned;
+  if (!pruning) sampleKeypoints(frame, seed, stream, t0, ws);
   const std::size_t np = frame.pairs.size();
-  const bool block_pruning = !fallback && selection.pruned;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   ws.pair_trials = 0;
   // Per-link minima: every link's, exact; else only the global one (pruned for it alone).
-  const bool links_exact = !block_pruning || selection.per_link;
+  const bool links_exact = !pruning || selection.per_link;
   if (links_exact)
     std::fill(ws.link_min.begin(),
               ws.link_min.begin() + static_cast<std::ptrdiff_t>(frame.links * B), kInf);
@@ -283,50 +250,68 @@ bool evaluateFastBlock(const PmuFrame& frame, const Selection& selection, std::u
                           rt.radius + ht.radius, n, dmin + first);
     ws.pair_trials += n;
   };
-  if (!block_pruning) {
+  if (!pruning) {
     for (std::size_t i = 0; i < np; ++i) {
-      if (used && !selection.pair_kept[i]) continue;
       const PairTerm& p = frame.pairs[i];
       const int link = frame.robots[static_cast<std::size_t>(p.robot)].link;
       evaluate(p, 0, count, ws.link_min.data() + static_cast<std::size_t>(link) * B);
     }
   } else {
-    pruneBlock(frame, selection, ws);
     // Branch and bound, nearest pairs first: a chunk of trials skips pair p when p's smallest
     // distance over the chunk (nominal − its reach there) exceeds every minimum of p's group
     // found so far in the chunk's trials; the minima only decrease, so p is then not the
-    // group's minimum in any of them (margin: as the frame's pruning).
+    // group's minimum in any of them (margin: as the frame's pruning). The reach of an end
+    // not yet drawn is its hard bound, valid for any draw; the first chunk that the hard
+    // bound cannot skip draws both ends for the block and is tested again with their
+    // measured reach.
     const int chunks = (count + kChunkTrials - 1) / kChunkTrials;
+    // The largest current minimum of each group over each chunk, kept up to date as pairs are
+    // evaluated: the test of a (pair, chunk) is then one comparison.
+    const int groups = selection.per_link ? frame.links : 1;
+    std::fill(ws.chunk_largest.begin(),
+              ws.chunk_largest.begin() + static_cast<std::ptrdiff_t>(groups * C), kInf);
     for (int i : frame.by_nominal) {
-      if (!ws.block_kept[static_cast<std::size_t>(i)]) continue;
+      if (!selection.pair_kept[static_cast<std::size_t>(i)]) continue;
       const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
       const RobotTerm& rt = frame.robots[static_cast<std::size_t>(p.robot)];
+      const HumanTerm& ht = frame.humans[static_cast<std::size_t>(p.human)];
+      const int group = selection.per_link ? rt.link : 0;
       double* dmin = selection.per_link ? ws.link_min.data() + static_cast<std::size_t>(rt.link) * B
                                         : ws.global_min.data();
-      const double* human = ws.human_chunk_reach.data() + static_cast<std::size_t>(p.human) * C;
+      double* largest = ws.chunk_largest.data() + static_cast<std::size_t>(group) * C;
+      const double* human = humanChunkReach(frame, p.human, ws);
+      bool drawn = ws.keypoint_ready[static_cast<std::size_t>(ht.a)] &&
+                   ws.keypoint_ready[static_cast<std::size_t>(ht.b)];
       int run = -1;  // first chunk of the current run of chunks to evaluate
       for (int c = 0; c <= chunks; ++c) {
         bool needed = false;
         if (c < chunks) {
-          const int first = c * kChunkTrials;
-          const int n = std::min(kChunkTrials, count - first);
-          double largest = dmin[first];
-          for (int k = 1; k < n; ++k) largest = std::max(largest, dmin[first + k]);
-          const double bound =
-              p.nominal - (rt.spread * ws.joint_chunk_reach[c] + human[c]) - kPruneMargin;
-          needed = bound <= largest;
+          const double robot = rt.spread * ws.joint_chunk_reach[c] + kPruneMargin;
+          needed = p.nominal - (robot + human[c]) <= largest[c];
+          if (needed && !drawn) {
+            for (int t : {ht.a, ht.b})
+              if (!ws.keypoint_ready[static_cast<std::size_t>(t)])
+                drawKeypoint(frame, static_cast<std::size_t>(t), seed, stream, t0, ws);
+            drawn = true;
+            human = humanChunkReach(frame, p.human, ws);
+            needed = p.nominal - (robot + human[c]) <= largest[c];
+          }
         }
         if (needed && run < 0) run = c;
         if (!needed && run >= 0) {
           const int first = run * kChunkTrials;
-          evaluate(p, first, std::min(c * kChunkTrials, count) - first, dmin);
+          const int end = std::min(c * kChunkTrials, count);
+          evaluate(p, first, end - first, dmin);
+          for (int k = run; k < c; ++k) {
+            const int from = k * kChunkTrials;
+            largest[k] = *std::max_element(dmin + from, dmin + std::min(from + kChunkTrials, end));
+          }
           run = -1;
         }
       }
     }
   }
   if (links_exact) ws.globalFromLinks(frame);
-  return fallback;
 }
 
 }  // namespace sepmon::monitor::pmu

@@ -45,8 +45,6 @@ void PmuOptions::validate() const {
     throw std::invalid_argument("PMU option 'trials' must be <= 2^40 (the counter layout)");
   if (!(coverage > 0.0 && coverage < 1.0))
     throw std::invalid_argument("PMU option 'coverage' must be in (0, 1)");
-  if (!(prune_sigma > 0.0) || !std::isfinite(prune_sigma))
-    throw std::invalid_argument("PMU option 'prune_sigma' must be finite and > 0");
   if (guf_ndig < 1) throw std::invalid_argument("PMU option 'guf_ndig' must be >= 1");
   if (robot == RobotPerturbation::kExactFk && engine != PmuEngineKind::kFcl)
     throw std::invalid_argument(
@@ -75,10 +73,10 @@ struct PmuEngine::Impl {
   // the scheduling).
   std::vector<pmu::BlockWorkspace> workspaces;
   std::vector<std::unique_ptr<pmu::FclBlockEvaluator>> fcl;
-  std::vector<double> samples;  // global minimum (M), then link l at M + l·link_trials
-  long link_trials = 0;         // of the current compute
-  std::vector<unsigned char> block_fallback;
-  std::vector<int> block_pairs;  // (pair, trial) distances evaluated per block
+  std::vector<double> samples;       // global minimum (M), then link l at M + l·link_trials
+  long link_trials = 0;              // of the current compute
+  std::vector<int> block_pairs;      // (pair, trial) distances evaluated per block
+  std::vector<int> block_keypoints;  // non-constant keypoints drawn per block
   std::vector<double> kept_global;
   std::vector<std::vector<double>> kept_links;
 
@@ -99,8 +97,8 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
   const int links = frame.links;
   const std::size_t size = static_cast<std::size_t>(m + links * link_trials);
   if (samples.size() < size) samples.resize(size);
-  block_fallback.assign(static_cast<std::size_t>(blocks), 0);
   block_pairs.assign(static_cast<std::size_t>(blocks), 0);
+  block_keypoints.assign(static_cast<std::size_t>(blocks), 0);
   const bool fast = options.engine == PmuEngineKind::kFast;
   const auto slots = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
   if (workspaces.size() < slots) workspaces.resize(slots);
@@ -126,10 +124,7 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
           const bool per_link = b < link_blocks;
           if (fast) {
             const pmu::Selection& selection = per_link ? frame.per_link : frame.global;
-            block_fallback[static_cast<std::size_t>(b)] =
-                pmu::evaluateFastBlock(frame, selection, options.seed, stream, first, count, ws)
-                    ? 1
-                    : 0;
+            pmu::evaluateFastBlock(frame, selection, options.seed, stream, first, count, ws);
             block_pairs[static_cast<std::size_t>(b)] = ws.pair_trials;
           } else {
             fcl[slot]->evaluate(frame, builder.links(), options.seed, stream, first, count,
@@ -137,6 +132,7 @@ void PmuEngine::Impl::runTrials(std::uint64_t stream) {
             block_pairs[static_cast<std::size_t>(b)] = static_cast<int>(frame.pairs.size()) * count;
             ws.globalFromLinks(frame);
           }
+          block_keypoints[static_cast<std::size_t>(b)] = ws.keypoints_drawn * count;
           std::copy(ws.global_min.begin(), ws.global_min.begin() + count, global() + t0);
           const int link_count =
               per_link ? static_cast<int>(std::min<long>(count, link_trials - t0)) : 0;
@@ -204,7 +200,6 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   if (!std::isfinite(lambda)) throw std::invalid_argument("PMU: 'lambda' must be finite");
   pmu::PruneSettings prune;
   prune.enabled = im.options.prune && im.options.engine == PmuEngineKind::kFast;
-  prune.k = im.options.prune_sigma;
   im.builder.build(input, prune, im.frame);
   const pmu::PmuFrame& f = im.frame;
   im.link_trials = im.options.per_link ? (im.options.link_trials > 0
@@ -222,10 +217,11 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   for (const pmu::KeypointTerm& kt : f.keypoints) out.inputs_total += kt.constant() ? 0 : 3;
   const int joint_inputs = f.joints_drawn ? static_cast<int>((f.sigma_q.array() > 0.0).count()) : 0;
   out.inputs_total += joint_inputs;
-  out.inputs_sampled = im.link_trials > 0 ? 3 * f.per_link.keypoints_drawn + joint_inputs : 0;
-  out.inputs_sampled_global = 3 * f.global.keypoints_drawn + joint_inputs;
+  out.inputs_kept = im.link_trials > 0 ? 3 * f.per_link.keypoints_drawn + joint_inputs : 0;
+  out.inputs_kept_global = 3 * f.global.keypoints_drawn + joint_inputs;
+  out.inputs_sampled = 0.0;
+  out.inputs_sampled_global = 0.0;
   out.has_distance = f.closest_pair >= 0;
-  out.fallback_blocks = 0;
   out.pairs_evaluated = 0.0;
   if (!out.has_distance) {
     out.links.clear();
@@ -239,10 +235,22 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   }
 
   im.runTrials(stream);
-  for (unsigned char b : im.block_fallback) out.fallback_blocks += b;
   double pair_trials = 0.0;
   for (int n : im.block_pairs) pair_trials += static_cast<double>(n);
   out.pairs_evaluated = pair_trials / static_cast<double>(im.options.trials);
+  // Inputs drawn per trial: the per-link blocks (the first link_trials trials, whole blocks)
+  // and the others.
+  const long link_blocks = (im.link_trials + pmu::kBlockTrials - 1) / pmu::kBlockTrials;
+  const long link_block_trials = std::min(link_blocks * pmu::kBlockTrials, im.options.trials);
+  double link_drawn = 0.0, global_drawn = 0.0;
+  for (std::size_t b = 0; b < im.block_keypoints.size(); ++b)
+    (static_cast<long>(b) < link_blocks ? link_drawn : global_drawn) += im.block_keypoints[b];
+  if (link_block_trials > 0)
+    out.inputs_sampled = 3.0 * link_drawn / static_cast<double>(link_block_trials) + joint_inputs;
+  if (im.options.trials > link_block_trials)
+    out.inputs_sampled_global =
+        3.0 * global_drawn / static_cast<double>(im.options.trials - link_block_trials) +
+        joint_inputs;
 
   const pmu::PairTerm& closest = f.pairs[static_cast<std::size_t>(f.closest_pair)];
   const pmu::RobotTerm& rt = f.robots[static_cast<std::size_t>(closest.robot)];

@@ -80,7 +80,7 @@ void FclBlockEvaluator::evaluate(const PmuFrame& frame, const std::vector<int>& 
                                  int count, RobotPerturbation robot, BlockWorkspace& ws) {
   Impl& im = *impl_;
   ws.begin(frame, count);
-  sampleKeypoints(frame, nullptr, seed, stream, t0, ws);
+  sampleKeypoints(frame, seed, stream, t0, ws);
   sampleRobot(frame, seed, stream, t0, ws);
   prepareHumans(frame, ws);
   reserve(frame);

@@ -115,7 +115,8 @@ void PmuFrameBuilder::build(const PmuInput& input, const PruneSettings& settings
   frame.sigma_q.setZero(nq);
   if (input.sigma_q.size() == nq) frame.sigma_q = input.sigma_q;
   frame.joints_drawn = nq > 0 && frame.sigma_q.maxCoeff() > 0.0;
-  frame.k = settings.k;
+  frame.joint_bound =
+      frame.joints_drawn ? kNormalDrawBound * std::sqrt(static_cast<double>(nq)) : 0.0;
 
   // Keypoints of present segments, in keypoint order; a map keypoint → term.
   frame.keypoints.clear();
@@ -279,77 +280,42 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
   const std::size_t np = frame.pairs.size();
   sel.pair_kept.assign(np, 1);
   sel.keypoint_drawn.assign(frame.keypoints.size(), 0);
-  for (std::size_t t = 0; t < frame.keypoints.size(); ++t)
-    sel.keypoint_drawn[t] = frame.keypoints[t].constant() ? 0 : 1;
   if (settings.enabled && np > 0) {
-    const double k = settings.k;
-    const double hard = kKeypointDrawBound;  // ‖z‖ of a keypoint never drawn
-    // Displacement bound of a pair: robot capsule ends + human capsule ends (1-Lipschitz).
-    // use_drawn: a keypoint not drawn in every trial is bounded by the sampler's hard bound.
-    auto bound = [&](const PairTerm& p, bool use_drawn) {
+    // Displacement bound of a pair in every trial: the sampler's hard bounds on ‖z‖ (a
+    // keypoint's three normals, the joint vector), so no draw can leave it.
+    auto bound = [&](const PairTerm& p) {
       const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
-      const bool drawn_a = !use_drawn || sel.keypoint_drawn[static_cast<std::size_t>(h.a)];
-      const bool drawn_b = !use_drawn || sel.keypoint_drawn[static_cast<std::size_t>(h.b)];
-      const double da =
-          frame.keypoints[static_cast<std::size_t>(h.a)].spread * (drawn_a ? k : hard);
-      const double db =
-          frame.keypoints[static_cast<std::size_t>(h.b)].spread * (drawn_b ? k : hard);
-      return pairReach(frame, p, da, db,
-                       frame.robots[static_cast<std::size_t>(p.robot)].spread * k);
+      return pairReach(frame, p, frame.keypoints[static_cast<std::size_t>(h.a)].hardReach(),
+                       frame.keypoints[static_cast<std::size_t>(h.b)].hardReach(),
+                       frame.robots[static_cast<std::size_t>(p.robot)].spread * frame.joint_bound);
     };
-    // Groups: each link's pairs (per-link minima exact), or all pairs (the global one).
+    // Groups: each link's pairs (per-link minima exact), or all pairs (the global one). A
+    // pair is pruned when its smallest distance exceeds the smallest largest distance of its
+    // group: then it is not the group's minimum in any trial.
     const int groups = per_link ? frame.links : 1;
-    auto range = [&](int g) {
-      return per_link ? std::make_pair(frame.link_pairs[static_cast<std::size_t>(g)],
-                                       frame.link_pairs[static_cast<std::size_t>(g) + 1])
-                      : std::make_pair(0, static_cast<int>(np));
-    };
-    // The smallest upper bound of a group: some pair is at most this far in every trial
-    // inside the box (its keypoints are drawn, so the box applies to them).
-    auto threshold = [&](int g) {
-      double best = kInf;
-      const auto [begin, end] = range(g);
-      for (int i = begin; i < end; ++i) {
-        const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
-        best = std::min(best, p.nominal + bound(p, false));
-      }
-      return best;
-    };
     for (int g = 0; g < groups; ++g) {
-      const double limit = threshold(g) + kPruneMargin;
-      const auto [begin, end] = range(g);
+      const int begin = per_link ? frame.link_pairs[static_cast<std::size_t>(g)] : 0;
+      const int end =
+          per_link ? frame.link_pairs[static_cast<std::size_t>(g) + 1] : static_cast<int>(np);
+      double limit = kInf;
       for (int i = begin; i < end; ++i) {
         const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
-        sel.pair_kept[static_cast<std::size_t>(i)] = p.nominal - bound(p, false) > limit ? 0 : 1;
+        limit = std::min(limit, p.nominal + bound(p));
+      }
+      limit += kPruneMargin;
+      for (int i = begin; i < end; ++i) {
+        const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
+        sel.pair_kept[static_cast<std::size_t>(i)] = p.nominal - bound(p) > limit ? 0 : 1;
       }
     }
-    // Only the kept pairs' keypoints are drawn. A pruned pair whose bound relied on a keypoint
-    // that is now not drawn is re-checked with the sampler's hard bound for it, and kept (its
-    // keypoints drawn) when that fails. Monotone: ends when nothing changes.
-    std::fill(sel.keypoint_drawn.begin(), sel.keypoint_drawn.end(), 0);
-    auto drawEnds = [&](const PairTerm& p) {
-      const HumanTerm& h = frame.humans[static_cast<std::size_t>(p.human)];
-      for (int t : {h.a, h.b})
-        sel.keypoint_drawn[static_cast<std::size_t>(t)] =
-            frame.keypoints[static_cast<std::size_t>(t)].constant() ? 0 : 1;
-    };
-    for (std::size_t i = 0; i < np; ++i)
-      if (sel.pair_kept[i]) drawEnds(frame.pairs[i]);
-    for (bool changed = true; changed;) {
-      changed = false;
-      for (int g = 0; g < groups; ++g) {
-        const double limit = threshold(g) + kPruneMargin;
-        const auto [begin, end] = range(g);
-        for (int i = begin; i < end; ++i) {
-          const PairTerm& p = frame.pairs[static_cast<std::size_t>(i)];
-          if (sel.pair_kept[static_cast<std::size_t>(i)] || p.nominal - bound(p, true) > limit)
-            continue;
-          sel.pair_kept[static_cast<std::size_t>(i)] = 1;
-          drawEnds(p);
-          changed = true;
-        }
-      }
-    }
+  }
+  // The keypoints the kept pairs may draw (a block draws one only when a pair needs it).
+  for (std::size_t i = 0; i < np; ++i) {
+    if (!sel.pair_kept[i]) continue;
+    const HumanTerm& h = frame.humans[static_cast<std::size_t>(frame.pairs[i].human)];
+    for (int t : {h.a, h.b})
+      sel.keypoint_drawn[static_cast<std::size_t>(t)] =
+          frame.keypoints[static_cast<std::size_t>(t)].constant() ? 0 : 1;
   }
   sel.per_link = per_link;
   sel.pruned = settings.enabled && np > 0;

@@ -119,27 +119,26 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void linearL
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void affineLoop(
     double mx, double my, double mz, double l00, double l01, double l02, double l10, double l11,
     double l12, double l20, double l21, double l22, const double* __restrict z0,
-    const double* __restrict z1, const double* __restrict z2, double box_sq, int n,
-    double* __restrict x, double* __restrict y, double* __restrict z,
-    unsigned char* __restrict outside) {
+    const double* __restrict z1, const double* __restrict z2, double radius, int n,
+    double* __restrict x, double* __restrict y, double* __restrict z) {
+  const double radius_sq = radius * radius;
   for (int i = 0; i < n; ++i) {
-    x[i] = mx + (l00 * z0[i] + l01 * z1[i] + l02 * z2[i]);
-    y[i] = my + (l10 * z0[i] + l11 * z1[i] + l12 * z2[i]);
-    z[i] = mz + (l20 * z0[i] + l21 * z1[i] + l22 * z2[i]);
     const double r2 = z0[i] * z0[i] + z1[i] * z1[i] + z2[i] * z2[i];
-    outside[i] |= static_cast<unsigned char>(r2 > box_sq);
+    const double s = r2 > radius_sq ? radius / std::sqrt(r2) : 1.0;
+    const double a = s * z0[i], b = s * z1[i], c = s * z2[i];
+    x[i] = mx + (l00 * a + l01 * b + l02 * c);
+    y[i] = my + (l10 * a + l11 * b + l12 * c);
+    z[i] = mz + (l20 * a + l21 * b + l22 * c);
   }
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void outsideLoop(
-    const double* __restrict z, int nz, int ld, double box_sq, int n, double* __restrict acc,
-    unsigned char* __restrict outside) {
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void squaredNormLoop(
+    const double* __restrict z, int nz, int ld, int n, double* __restrict acc) {
   for (int i = 0; i < n; ++i) acc[i] = 0.0;
   for (int j = 0; j < nz; ++j) {
     const double* zj = z + static_cast<std::size_t>(j) * ld;
     for (int i = 0; i < n; ++i) acc[i] += zj[i] * zj[i];
   }
-  for (int i = 0; i < n; ++i) outside[i] |= static_cast<unsigned char>(acc[i] > box_sq);
 }
 
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void displacementLoop(
@@ -175,26 +174,18 @@ int chunkLargest(const double* v, int n, double* out) {
 }  // namespace
 
 void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double* z1,
-                 const double* z2, double box_sq, int n, double* x, double* y, double* z,
-                 unsigned char* outside) {
+                 const double* z2, double radius, int n, double* x, double* y, double* z) {
   affineLoop(mean.x(), mean.y(), mean.z(), L(0, 0), L(0, 1), L(0, 2), L(1, 0), L(1, 1), L(1, 2),
-             L(2, 0), L(2, 1), L(2, 2), z0, z1, z2, box_sq, n, x, y, z, outside);
+             L(2, 0), L(2, 1), L(2, 2), z0, z1, z2, radius, n, x, y, z);
 }
 
-double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside,
-                   double* chunk_largest_sq) {
-  // Squares accumulated in a stack buffer of one block at a time.
+double largestSquaredNorm(const double* z, int nz, int ld, int n, double* chunk_largest_sq) {
   constexpr int kChunk = 256;
-  assert(chunk_largest_sq == nullptr || n <= kChunk);
+  assert(n <= kChunk);
   double acc[kChunk];
-  double largest = 0.0;
-  for (int start = 0; start < n; start += kChunk) {
-    const int m = std::min(kChunk, n - start);
-    outsideLoop(z + start, nz, ld, box_sq, m, acc, outside + start);
-    largest = std::max(largest, largestOf(acc, m));
-    if (chunk_largest_sq) chunkLargest(acc, m, chunk_largest_sq);
-  }
-  return largest;
+  squaredNormLoop(z, nz, ld, n, acc);
+  if (chunk_largest_sq) chunkLargest(acc, n, chunk_largest_sq);
+  return largestOf(acc, n);
 }
 
 double largestDisplacement(const double* x, const double* y, const double* z, const Vec3& c, int n,

@@ -232,7 +232,8 @@ void BM_PmuOnRecording(benchmark::State& state) {
   monitor::PmuResult out;
   tbb::task_arena arena(1);
   std::size_t k = 0;
-  double pairs = 0.0, evaluated = 0.0, drawn = 0.0, pairs_global = 0.0, drawn_global = 0.0;
+  double pairs = 0.0, evaluated = 0.0, drawn = 0.0, pairs_global = 0.0, drawn_global = 0.0,
+         kept_global = 0.0;
   auto compute = [&] {
     const monitor::PmuInput& in = (*inputs)[k % inputs->size()];
     arena.execute([&] { engine.compute(in, 0.5, k, out); });
@@ -246,6 +247,7 @@ void BM_PmuOnRecording(benchmark::State& state) {
     drawn += out.inputs_sampled;
     pairs_global += out.pairs_kept_global;
     drawn_global += out.inputs_sampled_global;
+    kept_global += out.inputs_kept_global;
   }
   const double n = static_cast<double>(state.iterations());
   state.SetItemsProcessed(state.iterations() * options.trials);
@@ -256,6 +258,7 @@ void BM_PmuOnRecording(benchmark::State& state) {
   state.counters["inputs_drawn"] = drawn / n;         // in the per-link trials
   state.counters["pairs_kept_global"] = pairs_global / n;
   state.counters["inputs_drawn_global"] = drawn_global / n;  // in the others
+  state.counters["inputs_kept_global"] = kept_global / n;    // of their kept pairs
   state.counters["inputs_total"] = out.inputs_total;
   state.SetLabel(std::string(kScenarios[scenario]) + (fcl ? " fcl M=1e3" : " fast M=1e5"));
 }

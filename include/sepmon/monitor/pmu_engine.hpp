@@ -49,9 +49,8 @@ struct PmuOptions {
   double coverage = 0.95;  // p of the coverage intervals
   std::uint64_t seed = 1;
   PmuEngineKind engine = PmuEngineKind::kFast;
-  bool prune = true;         // kFast: skip pairs that cannot be a minimum (exact, see docs)
-  double prune_sigma = 7.0;  // k of the pruning box: ‖z‖ ≤ k per input group
-  bool per_link = true;      // also d_ℓ per link (else only the global minimum)
+  bool prune = true;     // kFast: skip pairs that cannot be a minimum (exact, see docs)
+  bool per_link = true;  // also d_ℓ per link (else only the global minimum)
   /// Trials for the per-link summaries: the first min(link_trials, M) of the M (0: all M). The
   /// global minimum always uses all M; the other trials prune for the global minimum only, which
   /// draws far fewer inputs (docs/pmu.md §Performance).
@@ -93,17 +92,18 @@ struct PmuResult {
   Vec3 p_robot = Vec3::Zero();    // nominal witness points (world): on the link capsule
   Vec3 p_human = Vec3::Zero();    // and on the human capsule
   double lambda = 0.0;
-  long trials = 0;            // M, for the global minimum
-  long link_trials = 0;       // for the per-link summaries (0 without per_link)
-  int pairs_total = 0;        // (link capsule, human segment) pairs
-  int pairs_kept = 0;         // evaluated per trial in the trials with per-link minima
-  int pairs_kept_global = 0;  // in the trials with the global minimum only
-  int inputs_total = 0;       // scalar inputs of the present segments (3 per keypoint + σ_q > 0)
-  int inputs_sampled = 0;     // drawn per trial in the trials with per-link minima
-  int inputs_sampled_global = 0;  // in the trials with the global minimum only
-  long fallback_blocks = 0;       // blocks evaluated unpruned: a draw left the k-sigma box
-  double pairs_evaluated = 0.0;   // pair distances evaluated per trial (after the blocks'
-                                  // pruning and branch and bound; fast engine)
+  long trials = 0;              // M, for the global minimum
+  long link_trials = 0;         // for the per-link summaries (0 without per_link)
+  int pairs_total = 0;          // (link capsule, human segment) pairs
+  int pairs_kept = 0;           // evaluated per trial in the trials with per-link minima
+  int pairs_kept_global = 0;    // in the trials with the global minimum only
+  int inputs_total = 0;         // scalar inputs of the present segments (3 per keypoint + σ_q > 0)
+  int inputs_kept = 0;          // of the kept pairs (may be drawn) in the trials with per-link
+  int inputs_kept_global = 0;   // minima, and in the others
+  double inputs_sampled = 0.0;  // drawn per trial (mean) in the blocks with per-link minima
+  double inputs_sampled_global = 0.0;  // in the others (0: there are none)
+  double pairs_evaluated = 0.0;        // pair distances evaluated per trial (after the blocks'
+                                       // branch and bound; fast engine)
   PmuGuf guf;
 };
 

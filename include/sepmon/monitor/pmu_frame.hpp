@@ -10,6 +10,7 @@
 #include "sepmon/geometry/robot_model.hpp"
 #include "sepmon/geometry/shapes.hpp"
 #include "sepmon/monitor/pmu_engine.hpp"
+#include "sepmon/monitor/pmu_sampler.hpp"
 
 namespace sepmon::monitor::pmu {
 
@@ -20,6 +21,8 @@ struct KeypointTerm {
   Mat3 factor = Mat3::Zero();  // L with Σ = L·Lᵀ (Cholesky, or V·√Λ when singular)
   double spread = 0.0;         // ‖L‖₂ = √λ_max(Σ): displacement per unit ‖z‖, m
   bool constant() const { return spread == 0.0; }
+  /// Largest displacement any draw can give it: spread·kKeypointRadius, m.
+  double hardReach() const { return spread * kKeypointRadius; }
 };
 
 /// A present human segment (both keypoints valid).
@@ -49,20 +52,19 @@ struct PairTerm {
   double nominal = 0.0;  // signed distance at the estimates, m
 };
 
-/// What a pruned block evaluates and draws (docs/pmu.md §Pruning).
+/// What a pruned block may evaluate and draw (docs/pmu.md §3).
 struct Selection {
-  std::vector<unsigned char> pair_kept;       // [p]: evaluated in every trial
-  std::vector<unsigned char> keypoint_drawn;  // [t]: drawn in every trial (constants: never)
+  std::vector<unsigned char> pair_kept;       // [p]: may be its group's minimum in some trial
+  std::vector<unsigned char> keypoint_drawn;  // [t]: a kept pair's end (constants: never)
   int pairs_kept = 0;
   int keypoints_drawn = 0;
   bool per_link = true;  // exact per link (groups: the links' pairs) or globally (all pairs)
   bool pruned = false;   // pruning enabled: blocks may prune further with their own reach
 };
 
-/// Settings of the exact pruning: the box ‖z‖ ≤ k for every drawn input group.
+/// Settings of the exact pruning.
 struct PruneSettings {
   bool enabled = true;
-  double k = 7.0;
 };
 
 /// A pruned pair must clear the threshold by this much (m): covers rounding in the nominal and
@@ -93,7 +95,7 @@ struct PmuFrame {
   bool joints_drawn = false;  // some σ_q > 0: nq normals per trial
   VecX q;                     // q̂
   VecX sigma_q;               // size nq (zeros when exact)
-  double k = 7.0;             // pruning box
+  double joint_bound = 0.0;   // largest ‖z_q‖ of a draw: kNormalDrawBound·√nq (0: no draws)
   Selection per_link;         // every link's minimum exact (per-link and global samples)
   Selection global;           // only the global minimum exact
   std::uint64_t stamp = 0;    // changes with every build (workspaces cache per frame)

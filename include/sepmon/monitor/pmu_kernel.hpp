@@ -55,16 +55,15 @@ void extensionEnds(const SegmentBlock& ab, double extension, int n, double* ex, 
 /// Linearised endpoint: x[i] = x0 + Σ_j J[j]·z[j·ld + i] for one coordinate (J: nz values).
 void linearEndpoint(double x0, const double* J, int nz, const double* z, int ld, int n, double* x);
 
-/// Keypoint draws p_i = mean + L·z_i (z_c: the c-th normal of every trial) into x, y, z, and
-/// outside[i] |= (|z_i|² > box_sq).
+/// Keypoint draws p_i = mean + L·z_i (z_c: the c-th normal of every trial) into x, y, z, with
+/// z_i clamped radially to ‖z_i‖ ≤ radius (z_i·radius/‖z_i‖ beyond).
 void affineDraws(const Vec3& mean, const Mat3& L, const double* z0, const double* z1,
-                 const double* z2, double box_sq, int n, double* x, double* y, double* z,
-                 unsigned char* outside);
+                 const double* z2, double radius, int n, double* x, double* y, double* z);
 
-/// outside[i] |= (Σ_j z[j·ld + i]² > box_sq) for nz normals per trial; returns max_i Σ_j z².
-/// With chunk_largest_sq (n ≤ 256), also max Σ_j z² over each kChunkTrials trials.
-double markOutside(const double* z, int nz, int ld, double box_sq, int n, unsigned char* outside,
-                   double* chunk_largest_sq = nullptr);
+/// max_i Σ_j z[j·ld + i]² for nz normals per trial (n ≤ 256); with chunk_largest_sq, also
+/// the largest over each kChunkTrials trials (⌈n/16⌉ values).
+double largestSquaredNorm(const double* z, int nz, int ld, int n,
+                          double* chunk_largest_sq = nullptr);
 
 /// max_i |(x_i, y_i, z_i) − c| over n ≤ 256 trials: the block's largest displacement from c.
 /// With chunk_largest, also the largest over each kChunkTrials trials (⌈n/16⌉ values).

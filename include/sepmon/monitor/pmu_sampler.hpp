@@ -34,9 +34,12 @@ inline std::uint64_t slotCounter(std::uint64_t trial, int slot) {
 /// last few ulps, so PmuSamplerTest computes all 2³² words and finds none larger. The engine's
 /// pruning uses it for inputs it does not draw.
 inline constexpr double kNormalDrawBound = 0x1.95a114p+2;
-/// Largest ‖z‖ of a keypoint's three normals, √3·kNormalDrawBound: the pruning's bound for a
-/// keypoint it does not draw (the literal is √3 correctly rounded, as std::sqrt(3.0)).
+/// Largest ‖z‖ of a keypoint's three normals, √3·kNormalDrawBound (the literal is √3 correctly
+/// rounded, as std::sqrt(3.0)).
 inline constexpr double kKeypointDrawBound = kNormalDrawBound * 1.7320508075688772;
+/// A keypoint's three normals z are clamped radially to ‖z‖ ≤ kKeypointRadius (z·7/‖z‖ beyond;
+/// P(χ₃ > 7) = 1.3e-10, docs/pmu.md §2): the pruning's bound for a keypoint not yet drawn.
+inline constexpr double kKeypointRadius = 7.0;
 
 /// The normal of one 32-bit Philox word m: ≈ Φ⁻¹((m + ½)·2⁻³²) by a float32 quantile, relative
 /// error ≤ 2e-6 (docs/pmu.md §2). The scalar form of the batched loop (the same bits).

@@ -140,26 +140,20 @@ TEST(PmuEnginesAgreeTest, PruningDoesNotChangeASingleSample) {
   options.prune = true;
   const EngineRun pruned = run(arm, options, in);
   EXPECT_LT(pruned.result.pairs_kept, pruned.result.pairs_total);
-  EXPECT_EQ(pruned.result.fallback_blocks, 0);  // P(a ‖z‖ > 7) ≈ 1e-10 per draw
-  // Each block prunes further with its own largest displacements (≈ 4σ in 256 trials, not the
-  // 7σ box): fewer pairs evaluated than the frame keeps, the same samples.
+  // Each block prunes further by branch and bound on its own draws: fewer pairs evaluated
+  // than the frame keeps, the same samples.
   EXPECT_EQ(all.result.pairs_evaluated, all.result.pairs_total);
   EXPECT_LT(pruned.result.pairs_evaluated, pruned.result.pairs_kept);
   EXPECT_EQ(pruned.global, all.global);
   EXPECT_EQ(pruned.links, all.links);
-  // A small box (k = 1.5) prunes little but sends many blocks to the exact fallback, which
-  // must reproduce the unpruned samples too.
-  options.prune_sigma = 1.5;
-  const EngineRun small_box = run(arm, options, in);
-  EXPECT_GT(small_box.result.fallback_blocks, 0);
-  EXPECT_EQ(small_box.global, all.global);
-  EXPECT_EQ(small_box.links, all.links);
   // Global-only pruning keeps only the pairs that can be the global minimum.
-  options.prune_sigma = 7.0;
   options.per_link = false;
   const EngineRun global_only = run(arm, options, in);
   EXPECT_LE(global_only.result.pairs_kept_global, pruned.result.pairs_kept);
   EXPECT_EQ(global_only.result.pairs_kept, 0);
+  // For the global minimum a block draws only the keypoints of the pairs its bound cannot
+  // skip: fewer than the kept pairs have.
+  EXPECT_LT(global_only.result.inputs_sampled_global, global_only.result.inputs_kept_global);
   EXPECT_EQ(global_only.global, all.global);
   EXPECT_TRUE(global_only.result.links.empty());
 }
@@ -217,7 +211,8 @@ TEST(PmuEnginesAgreeTest, PruningSkipsTheDrawsOfFarSegments) {
   const PmuInput in = personInput(standingPerson(0.8, 0.0), 0.01, VecX::Zero(3), 0.002);
   const EngineRun pruned = run(arm, options, in);
   EXPECT_LT(pruned.result.inputs_sampled, pruned.result.inputs_total);
-  EXPECT_LT(pruned.result.pairs_kept, pruned.result.pairs_total / 2);
+  EXPECT_LT(pruned.result.pairs_kept, pruned.result.pairs_total);
+  EXPECT_LT(pruned.result.pairs_evaluated, pruned.result.pairs_total / 2);
   options.prune = false;
   const EngineRun all = run(arm, options, in);
   EXPECT_EQ(all.result.inputs_sampled, all.result.inputs_total);

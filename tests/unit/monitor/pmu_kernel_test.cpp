@@ -116,29 +116,31 @@ TEST(PmuKernelTest, ExtensionEndsMatchTheHumanCapsulesOfTheBodyModel) {
   EXPECT_EQ(Vec3(ex[0], ey[0], ez[0]), Vec3(1, 2, 3));
 }
 
-TEST(PmuKernelTest, AffineDrawsApplyTheFactorAndFlagTheBox) {
+TEST(PmuKernelTest, AffineDrawsApplyTheFactorWithinTheRadiusAndNormsAreTakenPerChunk) {
   Mat3 L;
   L << 0.02, 0, 0, 0.005, 0.01, 0, -0.003, 0.002, 0.03;
   const Vec3 mean(0.1, -0.2, 1.3);
   const std::vector<double> z0{0.0, 1.0, 4.0}, z1{0.0, -2.0, 4.0}, z2{0.0, 0.5, 4.0};
   std::vector<double> x(3), y(3), z(3);
-  std::vector<unsigned char> outside{0, 0, 0};
-  // Box k = 5: |z|² = 0, 5.25, 48 → only the last (48 > 25) is outside.
-  affineDraws(mean, L, z0.data(), z1.data(), z2.data(), 25.0, 3, x.data(), y.data(), z.data(),
-              outside.data());
+  // Radius 5: |z| = 0 and 2.29 are kept, |z| = 6.93 is clamped to 5 along its direction.
+  affineDraws(mean, L, z0.data(), z1.data(), z2.data(), 5.0, 3, x.data(), y.data(), z.data());
   for (int i = 0; i < 3; ++i) {
-    const Vec3 expected = mean + L * Vec3(z0[i], z1[i], z2[i]);
+    const Vec3 zi(z0[i], z1[i], z2[i]);
+    const Vec3 used = zi.norm() > 5.0 ? Vec3(zi * (5.0 / zi.norm())) : zi;
+    const Vec3 expected = mean + L * used;
     EXPECT_LT((Vec3(x[i], y[i], z[i]) - expected).norm(), 1e-15);  // ≈ 4 ulp of 1.3 m
   }
-  EXPECT_EQ(outside[0], 0);
-  EXPECT_EQ(outside[1], 0);
-  EXPECT_EQ(outside[2], 1);
-  // markOutside on 2 normals per trial: |z|² = 1 + 1 = 2 > 1.5 marks; 0.25 + 0.25 does not.
-  const std::vector<double> zz{1.0, 0.5, 1.0, 0.5};  // ld = 2: z_0 = {1, 0.5}, z_1 = {1, 0.5}
-  std::vector<unsigned char> flag{0, 0};
-  markOutside(zz.data(), 2, 2, 1.5, 2, flag.data());
-  EXPECT_EQ(flag[0], 1);
-  EXPECT_EQ(flag[1], 0);
+  EXPECT_GT((Vec3(x[2], y[2], z[2]) - (mean + L * Vec3(4, 4, 4))).norm(), 0.01);
+  // largestSquaredNorm on 2 normals per trial, 20 trials (two chunks): trial i has
+  // z = (i/4, −i/8), so |z|² = i²·(1/16 + 1/64); chunk 0 ends at trial 15, chunk 1 at 19.
+  const int n = 20;
+  std::vector<double> zz(2 * n);
+  for (int i = 0; i < n; ++i) zz[i] = i / 4.0, zz[n + i] = -i / 8.0;
+  double chunks[2] = {-1.0, -1.0};
+  const auto sq = [](int i) { return i * i * (1.0 / 16 + 1.0 / 64); };
+  EXPECT_DOUBLE_EQ(largestSquaredNorm(zz.data(), 2, n, n, chunks), sq(19));
+  EXPECT_DOUBLE_EQ(chunks[0], sq(15));
+  EXPECT_DOUBLE_EQ(chunks[1], sq(19));
 }
 
 TEST(PmuKernelTest, LinearEndpointAddsTheGainsOfEveryNormal) {
