@@ -3,6 +3,7 @@
 #include "spatial_hash.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -42,16 +43,14 @@ struct HumanClusterer::Impl {
     std::uint64_t cell;
     std::uint32_t point;  // index into the input cloud
     Vec3f p;              // its position (kept here for locality)
-    bool operator<(const Entry& o) const {
-      return cell < o.cell || (cell == o.cell && point < o.point);
-    }
   };
   struct CellRange {
     std::uint32_t begin, end;  // entries of the cell
     bool single;               // all in one component after the cell's own pass
   };
   std::vector<CellRange> cells;
-  std::vector<Entry> entries;             // sorted by cell
+  std::vector<Entry> entries;             // sorted by (cell, point)
+  std::vector<Entry> unsorted;            // the entries before the sort (its other buffer)
   std::vector<std::uint32_t> parent;      // union–find over entries
   std::vector<std::uint64_t> table_keys;  // cell -> first entry (open addressing)
   std::vector<std::uint32_t> table_cell;
@@ -102,7 +101,9 @@ void HumanClusterer::extract(const PointCloud& foreground, ClusterResult& out) {
   // Cells a little wider than the tolerance, so that the float rounding of a pair's distance
   // test can never join points two cells apart: floor(p / (tolerance * (1 + 1e-5))).
   const double inv = 1.0 / (config_.tolerance * (1.0 + 1e-5));
-  m.entries.clear();
+  std::vector<Impl::Entry>& raw = m.unsorted;
+  raw.clear();
+  std::int64_t lo[3] = {2 * kAxisOffset, 2 * kAxisOffset, 2 * kAxisOffset}, hi[3] = {0, 0, 0};
   for (std::size_t i = 0; i < foreground.size(); ++i) {
     const Vec3f& p = foreground.xyz[i];
     if (!PointCloud::isValid(p)) continue;
@@ -111,12 +112,50 @@ void HumanClusterer::extract(const PointCloud& foreground, ClusterResult& out) {
       c[a] = static_cast<std::int64_t>(std::floor(p[a] * inv)) + kAxisOffset;
       if (c[a] < 1 || c[a] >= 2 * kAxisOffset - 1)
         throw std::invalid_argument("HumanClusterer: point beyond 2^20 cells of the origin");
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
     }
-    m.entries.push_back({pack(c[0], c[1], c[2]), static_cast<std::uint32_t>(i), p});
+    raw.push_back({pack(c[0], c[1], c[2]), static_cast<std::uint32_t>(i), p});
   }
-  const auto n = static_cast<std::uint32_t>(m.entries.size());
+  const auto n = static_cast<std::uint32_t>(raw.size());
   if (n == 0) return;
-  std::sort(m.entries.begin(), m.entries.end());
+  // Each cell's key becomes its linear index in the points' box plus one cell on each side
+  // (x, then y, then z: the packed key's order; a neighbour is an offset, never out of the
+  // box), small enough for few radix passes. Sorted by (key, point): the LSD radix sort is
+  // stable and the entries are in point order before it.
+  const std::uint64_t nz = static_cast<std::uint64_t>(hi[2] - lo[2] + 3),
+                      ny = static_cast<std::uint64_t>(hi[1] - lo[1] + 3),
+                      nx = static_cast<std::uint64_t>(hi[0] - lo[0] + 3);
+  const std::uint64_t cells_needed = nx * ny * nz;  // < 2^64: each side ≤ 2^21 + 2
+  constexpr std::uint64_t kField = (std::uint64_t{1} << kAxisBits) - 1;
+  for (Impl::Entry& e : raw) {
+    const std::uint64_t x = (e.cell >> (2 * kAxisBits)) - static_cast<std::uint64_t>(lo[0]) + 1;
+    const std::uint64_t y =
+        ((e.cell >> kAxisBits) & kField) - static_cast<std::uint64_t>(lo[1]) + 1;
+    const std::uint64_t z = (e.cell & kField) - static_cast<std::uint64_t>(lo[2]) + 1;
+    e.cell = (x * ny + y) * nz + z;
+  }
+  // 11 bits a pass, as many passes as the keys have bits.
+  constexpr int kDigit = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+  int bits = 0;
+  while (bits < 64 && ((cells_needed - 1) >> bits) != 0) ++bits;
+  m.entries.resize(n);
+  std::vector<Impl::Entry>* from = &raw;
+  std::vector<Impl::Entry>* to = &m.entries;
+  for (int shift = 0; shift < bits; shift += kDigit) {
+    std::array<std::uint32_t, kBuckets> start{};
+    for (const Impl::Entry& e : *from) ++start[(e.cell >> shift) & (kBuckets - 1)];
+    std::uint32_t next = 0;
+    for (std::uint32_t& v : start) {
+      const std::uint32_t count = v;
+      v = next;
+      next += count;
+    }
+    for (const Impl::Entry& e : *from) (*to)[start[(e.cell >> shift) & (kBuckets - 1)]++] = e;
+    std::swap(from, to);
+  }
+  if (from != &m.entries) m.entries.swap(raw);
   m.parent.resize(n);
   std::iota(m.parent.begin(), m.parent.end(), 0u);
 
@@ -170,14 +209,15 @@ void HumanClusterer::extract(const PointCloud& foreground, ClusterResult& out) {
   }
   // Pass 2: each unordered pair of neighbouring cells once (the 13 neighbours with a larger
   // key; the other 13 visit this cell); two single cells already joined are skipped whole.
-  const std::uint64_t one_z = 1, one_y = one_z << kAxisBits, one_x = one_y << kAxisBits;
   for (std::size_t ci = 0; ci < m.cells.size(); ++ci) {
     const Impl::CellRange& c = m.cells[ci];
     const std::uint64_t cell = m.entries[c.begin].cell;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const std::uint64_t other = cell + dx * one_x + dy * one_y + dz * one_z;
+    for (std::uint64_t dx = 0; dx < 3; ++dx)
+      for (std::uint64_t dy = 0; dy < 3; ++dy)
+        for (std::uint64_t dz = 0; dz < 3; ++dz) {
+          // cell + ((dx − 1)·ny + dy − 1)·nz + dz − 1, in unsigned arithmetic (no wrap: the
+          // border cells keep every neighbour inside the box).
+          const std::uint64_t other = cell + (dx * ny + dy) * nz + dz - (ny * nz + nz + 1);
           if (other <= cell) continue;
           const std::size_t slot = m.slotOf(other);
           if (m.table_keys[slot] == kEmpty) continue;
