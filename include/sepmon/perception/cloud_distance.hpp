@@ -85,8 +85,9 @@ class CloudDistance {
  private:
   CloudDistanceConfig config_;
   LinkPointDistance links_;
-  std::vector<float> lower_;                                 // per point, one link at a time
-  std::vector<std::pair<float, std::uint32_t>> candidates_;  // (lower bound, point index)
+  std::vector<float> lower_;                                  // per point, one link at a time
+  std::vector<std::pair<float, std::uint32_t>> candidates_;   // (lower bound, point index)
+  std::vector<std::pair<float, std::uint32_t>> sort_buffer_;  // the radix sort's other half
   struct View {
     Eigen::Isometry3f T_camera_world;
     Vec3f origin;  // camera centre, world
