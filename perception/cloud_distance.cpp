@@ -1,12 +1,12 @@
 #include "sepmon/perception/cloud_distance.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "radix_sort.hpp"
 #include "sepmon/perception/pixel_projection.hpp"
 
 namespace sepmon::perception {
@@ -19,31 +19,6 @@ std::uint32_t orderedBits(float x) {
   std::memcpy(&bits, &x, sizeof bits);
   if (bits == 0x80000000u) bits = 0;
   return (bits & 0x80000000u) ? ~bits : (bits | 0x80000000u);
-}
-
-// Sorts (bound, index) pairs appended in increasing index, as std::sort would (by bound, then
-// index): a stable LSD radix sort on the bound's bits, 11 bits a pass.
-void sortCandidates(std::vector<std::pair<float, std::uint32_t>>& v,
-                    std::vector<std::pair<float, std::uint32_t>>& buffer) {
-  constexpr int kDigit = 11;
-  constexpr std::uint32_t kBuckets = 1u << kDigit;
-  buffer.resize(v.size());
-  auto* from = &v;
-  auto* to = &buffer;
-  for (int shift = 0; shift < 32; shift += kDigit) {
-    std::array<std::uint32_t, kBuckets> start{};
-    for (const auto& c : *from) ++start[(orderedBits(c.first) >> shift) & (kBuckets - 1)];
-    std::uint32_t next = 0;
-    for (std::uint32_t& s : start) {
-      const std::uint32_t count = s;
-      s = next;
-      next += count;
-    }
-    for (const auto& c : *from)
-      (*to)[start[(orderedBits(c.first) >> shift) & (kBuckets - 1)]++] = c;
-    std::swap(from, to);
-  }
-  if (from != &v) v.swap(buffer);
 }
 
 }  // namespace
@@ -150,7 +125,10 @@ void CloudDistance::compute(const geometry::RobotState& state, const PointCloud&
     for (std::size_t i = 0; i < lower_.size(); ++i)
       if (lower_[i] - hidden_reach < upper || (filtered && lower_[i] - hidden_reach <= shell))
         candidates_.emplace_back(lower_[i], static_cast<std::uint32_t>(i));
-    sortCandidates(candidates_, sort_buffer_);
+    // By bound, then index (they were appended in index order), as std::sort would.
+    detail::radixSort(candidates_, sort_buffer_, 32, [](const std::pair<float, std::uint32_t>& c) {
+      return orderedBits(c.first);
+    });
 
     double best = upper, hidden = std::numeric_limits<double>::infinity();
     std::size_t best_index = static_cast<std::size_t>(first);

@@ -1,9 +1,9 @@
 #include "sepmon/perception/human_clusters.hpp"
 
+#include "radix_sort.hpp"
 #include "spatial_hash.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -135,27 +135,10 @@ void HumanClusterer::extract(const PointCloud& foreground, ClusterResult& out) {
     const std::uint64_t z = (e.cell & kField) - static_cast<std::uint64_t>(lo[2]) + 1;
     e.cell = (x * ny + y) * nz + z;
   }
-  // 11 bits a pass, as many passes as the keys have bits.
-  constexpr int kDigit = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
   int bits = 0;
   while (bits < 64 && ((cells_needed - 1) >> bits) != 0) ++bits;
-  m.entries.resize(n);
-  std::vector<Impl::Entry>* from = &raw;
-  std::vector<Impl::Entry>* to = &m.entries;
-  for (int shift = 0; shift < bits; shift += kDigit) {
-    std::array<std::uint32_t, kBuckets> start{};
-    for (const Impl::Entry& e : *from) ++start[(e.cell >> shift) & (kBuckets - 1)];
-    std::uint32_t next = 0;
-    for (std::uint32_t& v : start) {
-      const std::uint32_t count = v;
-      v = next;
-      next += count;
-    }
-    for (const Impl::Entry& e : *from) (*to)[start[(e.cell >> shift) & (kBuckets - 1)]++] = e;
-    std::swap(from, to);
-  }
-  if (from != &m.entries) m.entries.swap(raw);
+  m.entries.swap(raw);
+  detail::radixSort(m.entries, raw, bits, [](const Impl::Entry& e) { return e.cell; });
   m.parent.resize(n);
   std::iota(m.parent.begin(), m.parent.end(), 0u);
 
