@@ -31,12 +31,9 @@ inline std::uint64_t slotCounter(std::uint64_t trial, int slot) {
 
 /// Largest |z| a draw can have: |wordNormal| of the extreme words 0 and 2³² − 1 (u = 2⁻³³ and
 /// 1 − 2⁻³³), 6.3379564 (Φ⁻¹(1 − 2⁻³³) = 6.3379578). The transform is monotone only up to its
-/// last few ulps, so PmuSamplerTest computes all 2³² words and finds none larger. The engine's
-/// pruning uses it for inputs it does not draw.
+/// last few ulps, so PmuSamplerTest computes all 2³² words and finds none larger. The frame's
+/// pruning bounds the joint vector with it: ‖z_q‖ ≤ √n_q·kNormalDrawBound.
 inline constexpr double kNormalDrawBound = 0x1.95a114p+2;
-/// Largest ‖z‖ of a keypoint's three normals, √3·kNormalDrawBound (the literal is √3 correctly
-/// rounded, as std::sqrt(3.0)).
-inline constexpr double kKeypointDrawBound = kNormalDrawBound * 1.7320508075688772;
 /// A keypoint's three normals z are clamped radially to ‖z‖ ≤ kKeypointRadius (z·7/‖z‖ beyond;
 /// P(χ₃ > 7) = 1.3e-10, docs/pmu.md §2): the pruning's bound for a keypoint not yet drawn.
 inline constexpr double kKeypointRadius = 7.0;

@@ -112,7 +112,6 @@ TEST(PmuSamplerTest, QuantileIsWithinItsErrorBoundOfTheDoubleQuantile) {
 // alone would not prove the bound).
 TEST(PmuSamplerTest, NoWordGivesANormalBeyondTheDrawBound) {
   EXPECT_EQ(wordNormal(0), -kNormalDrawBound);
-  EXPECT_EQ(kKeypointDrawBound, kNormalDrawBound * std::sqrt(3.0));
   EXPECT_EQ(wordNormal(0xffffffffu), kNormalDrawBound);
   // Φ⁻¹(2⁻³³) = −6.337958: the bound is the quantile of the extreme u within the error bound.
   EXPECT_NEAR(kNormalDrawBound, -uncertainty::normalQuantile(0x1.0p-33), 2e-6 * 6.34);
