@@ -217,8 +217,8 @@ void PmuEngine::compute(const PmuInput& input, double lambda, std::uint64_t stre
   for (const pmu::KeypointTerm& kt : f.keypoints) out.inputs_total += kt.constant() ? 0 : 3;
   const int joint_inputs = f.joints_drawn ? static_cast<int>((f.sigma_q.array() > 0.0).count()) : 0;
   out.inputs_total += joint_inputs;
-  out.inputs_kept = im.link_trials > 0 ? 3 * f.per_link.keypoints_drawn + joint_inputs : 0;
-  out.inputs_kept_global = 3 * f.global.keypoints_drawn + joint_inputs;
+  out.inputs_kept = im.link_trials > 0 ? 3 * f.per_link.keypoints_kept + joint_inputs : 0;
+  out.inputs_kept_global = 3 * f.global.keypoints_kept + joint_inputs;
   out.inputs_sampled = 0.0;
   out.inputs_sampled_global = 0.0;
   out.has_distance = f.closest_pair >= 0;

@@ -279,7 +279,7 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
                              Selection& sel) const {
   const std::size_t np = frame.pairs.size();
   sel.pair_kept.assign(np, 1);
-  sel.keypoint_drawn.assign(frame.keypoints.size(), 0);
+  sel.keypoint_kept.assign(frame.keypoints.size(), 0);
   if (settings.enabled && np > 0) {
     // Displacement bound of a pair in every trial: the sampler's hard bounds on ‖z‖ (a
     // keypoint's three normals, the joint vector), so no draw can leave it.
@@ -314,15 +314,15 @@ void PmuFrameBuilder::select(const PruneSettings& settings, bool per_link, PmuFr
     if (!sel.pair_kept[i]) continue;
     const HumanTerm& h = frame.humans[static_cast<std::size_t>(frame.pairs[i].human)];
     for (int t : {h.a, h.b})
-      sel.keypoint_drawn[static_cast<std::size_t>(t)] =
+      sel.keypoint_kept[static_cast<std::size_t>(t)] =
           frame.keypoints[static_cast<std::size_t>(t)].constant() ? 0 : 1;
   }
   sel.per_link = per_link;
   sel.pruned = settings.enabled && np > 0;
   sel.pairs_kept = 0;
   for (std::size_t i = 0; i < np; ++i) sel.pairs_kept += sel.pair_kept[i];
-  sel.keypoints_drawn = 0;
-  for (unsigned char d : sel.keypoint_drawn) sel.keypoints_drawn += d;
+  sel.keypoints_kept = 0;
+  for (unsigned char d : sel.keypoint_kept) sel.keypoints_kept += d;
 }
 
 }  // namespace sepmon::monitor::pmu

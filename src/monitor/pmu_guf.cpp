@@ -13,7 +13,7 @@
 namespace sepmon::monitor::pmu {
 
 int gufInputCount(const PmuFrame& frame) {
-  return 3 * frame.global.keypoints_drawn + (frame.joints_drawn ? frame.nq : 0);
+  return 3 * frame.global.keypoints_kept + (frame.joints_drawn ? frame.nq : 0);
 }
 
 double minimumDistanceAt(const PmuFrame& frame, const double* z) {
@@ -22,7 +22,7 @@ double minimumDistanceAt(const PmuFrame& frame, const double* z) {
   for (std::size_t t = 0; t < frame.keypoints.size(); ++t) {
     const KeypointTerm& kt = frame.keypoints[t];
     p[t] = kt.mean;
-    if (frame.global.keypoint_drawn[t]) {
+    if (frame.global.keypoint_kept[t]) {
       p[t] += kt.factor * Vec3(z[next], z[next + 1], z[next + 2]);
       next += 3;
     }

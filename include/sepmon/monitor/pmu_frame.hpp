@@ -54,10 +54,10 @@ struct PairTerm {
 
 /// What a pruned block may evaluate and draw (docs/pmu.md §3).
 struct Selection {
-  std::vector<unsigned char> pair_kept;       // [p]: may be its group's minimum in some trial
-  std::vector<unsigned char> keypoint_drawn;  // [t]: a kept pair's end (constants: never)
+  std::vector<unsigned char> pair_kept;      // [p]: may be its group's minimum in some trial
+  std::vector<unsigned char> keypoint_kept;  // [t]: a kept pair's end (constants: never)
   int pairs_kept = 0;
-  int keypoints_drawn = 0;
+  int keypoints_kept = 0;
   bool per_link = true;  // exact per link (groups: the links' pairs) or globally (all pairs)
   bool pruned = false;   // pruning enabled: blocks may prune further with their own reach
 };
