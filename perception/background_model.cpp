@@ -419,7 +419,7 @@ void BackgroundModel::backgroundCells(double leaf, CellMask& mask) const {
     mask.dims = {0, 0, 0};
     return;
   }
-  mask.bits.assign((cells + 63) / 64, 0);
+  mask.bits.assign(mask.words(), 0);
   const double span = edge + 2.0 * kMargin;
   const int samples = static_cast<int>(std::floor(span / res)) + 3;
   const double step = span / (samples - 1);  // <= res · (n + 1) / (n + 2), n = ⌊span / res⌋

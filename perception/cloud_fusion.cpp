@@ -121,6 +121,9 @@ void CloudFuser::buildRaySkip(std::size_t i, const cv::Mat& depth) {
   RaySkip& skip = skip_[i];
   skip.lo.assign(static_cast<std::size_t>(width) * depth.rows, 1);
   skip.hi.assign(skip.lo.size(), 0);
+  skip.crop_lo.resize(skip.lo.size());
+  skip.crop_hi.resize(skip.lo.size());
+  const FloatCrop crop(box ? &*box : nullptr);
   const int min_raw = projector.minRaw(), max_raw = projector.maxRaw();
   const Camera& camera = cameras_[i];
   const auto reachAt = [&](int raw) {
@@ -133,6 +136,7 @@ void CloudFuser::buildRaySkip(std::size_t i, const cv::Mat& depth) {
     for (int u = 0; u < width; ++u) {
       const int r0 = row[u];
       const std::size_t pixel = static_cast<std::size_t>(v) * width + u;
+      projector.cropRange(pixel, crop, skip.crop_lo[pixel], skip.crop_hi[pixel]);
       if (r0 < min_raw || r0 > max_raw || !std::isfinite(projector.ray(u, v).x())) continue;
       // The seed's own cell may be one the mask leaves (it straddles the background's band):
       // then the nearest skippable depth within a quarter of the reach seeds the run.
@@ -163,6 +167,9 @@ void CloudFuser::keepRays(std::size_t i) {
   if (!keep) return;
   const Isometry3 T_camera_world = cameras_[i].T_world_camera.inverse();
   double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
+  double z_min = INFINITY, z_max = -INFINITY;
+  skip.keep_raw_min = 0;
+  skip.keep_raw_max = 65535;
   for (int c = 0; c < 8; ++c) {
     const Vec3 corner((c & 1) ? keep->max.x() : keep->min.x(),
                       (c & 2) ? keep->max.y() : keep->min.y(),
@@ -177,7 +184,15 @@ void CloudFuser::keepRays(std::size_t i) {
     // the corners' images.
     x_min = std::min(x_min, q.x() / q.z()), x_max = std::max(x_max, q.x() / q.z());
     y_min = std::min(y_min, q.y() / q.z()), y_max = std::max(y_max, q.y() / q.z());
+    z_min = std::min(z_min, q.z()), z_max = std::max(z_max, q.z());
   }
+  // The box's camera-z slab in raw units, one unit wider each side: a point's z is its raw depth
+  // times the scale (float rounding of the point ~1e-6 m, inside the box's 1 cm padding).
+  const double scale = cameras_[i].depth_scale;
+  skip.keep_raw_min =
+      static_cast<std::uint16_t>(std::clamp(std::floor(z_min / scale) - 1.0, 0.0, 65535.0));
+  skip.keep_raw_max =
+      static_cast<std::uint16_t>(std::clamp(std::ceil(z_max / scale) + 1.0, 0.0, 65535.0));
   // Rounded outwards to float.
   skip.keep_x_min = std::nextafter(static_cast<float>(x_min), -INFINITY);
   skip.keep_x_max = std::nextafter(static_cast<float>(x_max), INFINITY);

@@ -264,6 +264,8 @@ void VoxelGrid::accumulate(const PointCloud& in) {
   std::uint32_t run_id = 0, run_count = 0;
   std::uint8_t run_camera = 0;
   Vec3f run_sum = Vec3f::Zero();
+  std::array<int, 3> last_cell{};
+  bool last_drops = mask_ != nullptr && mask_->drops(last_cell);
   const auto flush = [&] {
     if (run_count == 0) return;
     Voxel& v = voxels_[run_id];
@@ -285,7 +287,11 @@ void VoxelGrid::accumulate(const PointCloud& in) {
       continue;
     }
     const std::array<int, 3> cell = cellOf(p);
-    if (mask_ != nullptr && mask_->drops(cell)) {
+    if (cell != last_cell) {  // consecutive points mostly share a cell: look its bit up once
+      last_cell = cell;
+      last_drops = mask_ != nullptr && mask_->drops(cell);
+    }
+    if (last_drops) {
       // Close the run: a kept voxel's points on either side of a masked one are summed as
       // two runs, as without the mask (float sums are not associative).
       endRun();

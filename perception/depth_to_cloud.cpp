@@ -1,9 +1,14 @@
 #include "sepmon/perception/depth_to_cloud.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <string>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include <Eigen/LU>
 
@@ -75,6 +80,16 @@ DepthProjector::DepthProjector(const Camera& camera) : camera_(camera) {
       rays_[static_cast<std::size_t>(v) * k.width + u] = ray.cast<float>();
     }
   }
+  const float inf = std::numeric_limits<float>::infinity();
+  tile_rays_.assign(static_cast<std::size_t>(tilesPerRow()) * k.height, {inf, -inf, inf, -inf});
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      const Eigen::Vector2f& r = rays_[static_cast<std::size_t>(v) * k.width + u];
+      if (!std::isfinite(r.x()) || !std::isfinite(r.y())) continue;
+      TileRays& t = tile_rays_[static_cast<std::size_t>(v) * tilesPerRow() + u / kTile];
+      t.x_min = std::min(t.x_min, r.x()), t.x_max = std::max(t.x_max, r.x());
+      t.y_min = std::min(t.y_min, r.y()), t.y_max = std::max(t.y_max, r.y());
+    }
   scale_ = static_cast<float>(camera_.depth_scale);
   R_ = camera_.T_world_camera.linear().cast<float>();
   t_ = camera_.T_world_camera.translation().cast<float>();
@@ -145,10 +160,111 @@ FloatCrop::FloatCrop(const Aabb* box)
       hi(box ? Vec3f(box->max.cast<float>())
              : Vec3f::Constant(std::numeric_limits<float>::infinity())) {}
 
+void DepthProjector::cropRange(std::size_t pixel, const FloatCrop& crop, std::uint16_t& lo,
+                               std::uint16_t& hi) const {
+  lo = 0, hi = 65535;
+  const Eigen::Vector2f& r = rays_[pixel];
+  if (!std::isfinite(r.x()) || !std::isfinite(r.y())) return;
+  // The point at camera depth z is z d + t (exactly, from the float ray, rotation, translation).
+  const Vec3 d = R_.cast<double>() * Vec3(r.x(), r.y(), 1.0);
+  const Vec3 t = t_.cast<double>();
+  constexpr double kMargin = 1e-3;  // m
+  double z_lo = 0.0, z_hi = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    const double box_lo = static_cast<double>(crop.lo[a]) - kMargin;
+    const double box_hi = static_cast<double>(crop.hi[a]) + kMargin;
+    if (d[a] == 0.0) {
+      if (!(t[a] >= box_lo && t[a] <= box_hi)) z_hi = -INFINITY;
+      continue;
+    }
+    const double z0 = (box_lo - t[a]) / d[a], z1 = (box_hi - t[a]) / d[a];
+    z_lo = std::max(z_lo, std::min(z0, z1));
+    z_hi = std::min(z_hi, std::max(z0, z1));
+  }
+  if (!(z_lo <= z_hi)) {
+    lo = 1, hi = 0;
+    return;
+  }
+  const double scale = scale_;
+  lo = static_cast<std::uint16_t>(std::clamp(std::floor(z_lo / scale) - 1.0, 0.0, 65535.0));
+  hi = static_cast<std::uint16_t>(std::clamp(std::ceil(z_hi / scale) + 1.0, 0.0, 65535.0));
+}
+
 std::size_t DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t camera_index,
                                         const Aabb* crop_world, PointCloud& out) const {
   return appendWorld(depth, camera_index, crop_world, nullptr, out).valid;
 }
+
+namespace {
+
+// Bits of a tile's pixels (bit j = pixel j, n <= 16): `skipped`, valid raw depth inside the
+// pixel's interval and outside [near_min, near_max] (where the point may be in the keep box);
+// `cropped`, valid raw depth outside the pixel's crop range; `other`, the other valid raw
+// depths. The remaining pixels have an invalid raw depth and are left out.
+struct TileBits {
+  std::uint32_t skipped = 0, cropped = 0, other = 0;
+};
+
+// Set bits of a 16-bit word (no popcnt instruction in the x86-64 baseline: this is what the
+// compiler's call would do, inline).
+int bitCount16(std::uint32_t x) {
+  x = x - ((x >> 1) & 0x5555u);
+  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
+  x = (x + (x >> 4)) & 0x0f0fu;
+  return static_cast<int>((x + (x >> 8)) & 0x1fu);
+}
+
+TileBits tileBits(const std::uint16_t* raw, const std::uint16_t* lo, const std::uint16_t* hi,
+                  const std::uint16_t* crop_lo, const std::uint16_t* crop_hi, int n,
+                  std::uint16_t min_raw, std::uint16_t max_raw, std::uint16_t near_min,
+                  std::uint16_t near_max) {
+  TileBits bits;
+#if defined(__SSE2__)
+  if (n == 16) {
+    // a >= b for unsigned 16-bit lanes: the saturating b - a is 0.
+    const __m128i zero = _mm_setzero_si128();
+    const auto ge = [&](__m128i x, __m128i y) {
+      return _mm_cmpeq_epi16(_mm_subs_epu16(y, x), zero);
+    };
+    const __m128i vmin = _mm_set1_epi16(static_cast<short>(min_raw));
+    const __m128i vmax = _mm_set1_epi16(static_cast<short>(max_raw));
+    const __m128i vnear_min = _mm_set1_epi16(static_cast<short>(near_min));
+    const __m128i vnear_max = _mm_set1_epi16(static_cast<short>(near_max));
+    __m128i in[2], valid[2], inside[2];
+    for (int h = 0; h < 2; ++h) {
+      const auto load = [&](const std::uint16_t* x) {
+        return _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + 8 * h));
+      };
+      const __m128i r = load(raw);
+      valid[h] = _mm_and_si128(ge(r, vmin), ge(vmax, r));
+      const __m128i near = _mm_and_si128(ge(r, vnear_min), ge(vnear_max, r));
+      in[h] = _mm_andnot_si128(
+          near, _mm_and_si128(valid[h], _mm_and_si128(ge(r, load(lo)), ge(load(hi), r))));
+      inside[h] = _mm_and_si128(ge(r, load(crop_lo)), ge(load(crop_hi), r));
+    }
+    const auto bitsOf = [](__m128i a, __m128i b) {
+      return static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_packs_epi16(a, b)));
+    };
+    bits.skipped = bitsOf(in[0], in[1]);
+    const std::uint32_t rest = bitsOf(valid[0], valid[1]) & ~bits.skipped;
+    bits.other = rest & bitsOf(inside[0], inside[1]);
+    bits.cropped = rest & ~bits.other;
+    return bits;
+  }
+#endif
+  for (int j = 0; j < n; ++j) {
+    const bool valid = raw[j] >= min_raw && raw[j] <= max_raw;
+    const bool near = raw[j] >= near_min && raw[j] <= near_max;
+    const bool in = valid && !near && raw[j] >= lo[j] && raw[j] <= hi[j];
+    const bool inside = raw[j] >= crop_lo[j] && raw[j] <= crop_hi[j];
+    bits.skipped |= static_cast<std::uint32_t>(in) << j;
+    bits.cropped |= static_cast<std::uint32_t>(valid && !in && !inside) << j;
+    bits.other |= static_cast<std::uint32_t>(valid && !in && inside) << j;
+  }
+  return bits;
+}
+
+}  // namespace
 
 AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t camera_index,
                                          const Aabb* crop_world, const RaySkip* skip,
@@ -168,41 +284,74 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
   std::uint8_t* cam = out.camera.data();
   AppendCounts counts;
   bool marked = false;  // the last output is a marker (one stands for a run of skipped pixels)
+  const auto markSkipped = [&](std::size_t count) {
+    counts.valid += count;
+    counts.cropped += count;
+    counts.skipped += count;
+    if (count == 0 || marked) return;
+    xyz[n] = Vec3f(nan, nan, nan);
+    cam[n] = kMaskedMarker;
+    ++n;
+    marked = true;
+  };
+  const auto onePixel = [&](std::size_t pixel, std::uint16_t raw) {
+    const Eigen::Vector2f& ray = rays_[pixel];
+    if (raw < min_raw_ || raw > max_raw_ || !std::isfinite(ray.x())) return;
+    const bool in_interval = skipping && raw >= skip->lo[pixel] && raw <= skip->hi[pixel];
+    // In its interval the point is in a masked cell (and in the crop box); where its ray can
+    // reach the keep box, the cell the grid puts it in decides whether the grid drops it.
+    const bool near_keep = in_interval && !skip->all_rays && raw >= skip->keep_raw_min &&
+                           raw <= skip->keep_raw_max && ray.x() >= skip->keep_x_min &&
+                           ray.x() <= skip->keep_x_max && ray.y() >= skip->keep_y_min &&
+                           ray.y() <= skip->keep_y_max;
+    const Vec3f p = in_interval && !near_keep ? Vec3f::Zero() : worldPoint(pixel, raw);
+    std::array<int, 3> cell;
+    if (in_interval && (!near_keep || (skip->grid->findCell(p, cell) && skip->mask->drops(cell)))) {
+      markSkipped(1);
+      return;
+    }
+    ++counts.valid;
+    if (!crop.contains(p)) return;
+    ++counts.cropped;
+    xyz[n] = p;
+    cam[n] = camera_index;
+    ++n;
+    marked = false;
+  };
+  // A tile's rays all miss the keep rectangle (an all-NaN tile never does: it has no box).
+  const auto missesKeep = [&](const TileRays& r) {
+    return r.x_max < skip->keep_x_min || r.x_min > skip->keep_x_max || r.y_max < skip->keep_y_min ||
+           r.y_min > skip->keep_y_max;
+  };
+  const int tiles = tilesPerRow();
   for (int v = 0; v < k.height; ++v) {
     const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
     const std::size_t row0 = static_cast<std::size_t>(v) * k.width;
-    for (int u = 0; u < k.width; ++u) {
-      const std::uint16_t raw = row[u];
-      const std::size_t pixel = row0 + static_cast<std::size_t>(u);
-      const Eigen::Vector2f& ray = rays_[pixel];
-      if (raw < min_raw_ || raw > max_raw_ || !std::isfinite(ray.x())) continue;
-      ++counts.valid;
-      const bool in_interval = skipping && raw >= skip->lo[pixel] && raw <= skip->hi[pixel];
-      // In its interval the point is in a masked cell (and in the crop box); where its ray can
-      // reach the keep box, the cell the grid puts it in decides whether the grid drops it.
-      const bool near_keep = in_interval && !skip->all_rays && ray.x() >= skip->keep_x_min &&
-                             ray.x() <= skip->keep_x_max && ray.y() >= skip->keep_y_min &&
-                             ray.y() <= skip->keep_y_max;
-      const Vec3f p = in_interval && !near_keep ? Vec3f::Zero() : worldPoint(pixel, raw);
-      std::array<int, 3> cell;
-      if (in_interval &&
-          (!near_keep || (skip->grid->findCell(p, cell) && skip->mask->drops(cell)))) {
-        ++counts.cropped;
-        ++counts.skipped;
-        if (!marked) {
-          xyz[n] = Vec3f(nan, nan, nan);
-          cam[n] = kMaskedMarker;
-          ++n;
-          marked = true;
+    for (int t = 0; t < tiles; ++t) {
+      const int u0 = t * kTile, u1 = std::min(k.width, u0 + kTile);
+      const std::size_t p0 = row0 + static_cast<std::size_t>(u0);
+      // Every pixel in its interval is skipped unprojected, but where the tile's rays may reach
+      // the keep box at the pixel's depth; the others go the per-pixel way, in image order (the
+      // markers depend on it).
+      if (skipping) {
+        const bool far =
+            skip->all_rays || missesKeep(tile_rays_[static_cast<std::size_t>(v) * tiles + t]);
+        TileBits bits = tileBits(row + u0, &skip->lo[p0], &skip->hi[p0], &skip->crop_lo[p0],
+                                 &skip->crop_hi[p0], u1 - u0, min_raw_, max_raw_,
+                                 far ? 1 : skip->keep_raw_min, far ? 0 : skip->keep_raw_max);
+        counts.valid += static_cast<std::size_t>(bitCount16(bits.cropped));
+        while (bits.other != 0) {
+          const int j = __builtin_ctz(bits.other);
+          const std::uint32_t before = (std::uint32_t{1} << j) - 1;
+          markSkipped(static_cast<std::size_t>(bitCount16(bits.skipped & before)));
+          bits.skipped &= ~before;
+          bits.other &= bits.other - 1;
+          onePixel(p0 + static_cast<std::size_t>(j), row[u0 + j]);
         }
+        markSkipped(static_cast<std::size_t>(bitCount16(bits.skipped)));
         continue;
       }
-      if (!crop.contains(p)) continue;
-      ++counts.cropped;
-      xyz[n] = p;
-      cam[n] = camera_index;
-      ++n;
-      marked = false;
+      for (int u = u0; u < u1; ++u) onePixel(row0 + static_cast<std::size_t>(u), row[u]);
     }
   }
   out.resize(n);

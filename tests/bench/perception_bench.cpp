@@ -108,14 +108,17 @@ double leafOf(const benchmark::State& st) { return 1e-3 * static_cast<double>(st
 
 // The mask of the monitor once its background is ready. mask: 0 none; 1 the grid skips the
 // cells the background removes anyway; 2 also the ray skip, its intervals seeded (as in the
-// monitor) by the first frame after learning, 84 frames (2.8 s) before the measured one.
+// monitor) by the first frame after learning, 84 frames (2.8 s) before the measured one;
+// 3 the same with the person's cells kept (the monitor's keep box: the box of the tracked
+// body, here the true one), so the pixels whose rays reach it are projected and tested.
 void setUpMask(int mode, Inputs& in, double leaf, CellMask& mask, CloudFuser& fuser) {
   if (mode == 0) return;
   in.background->backgroundCells(leaf, mask);
   fuser.setMask(&mask);
-  fuser.setRaySkip(mode == 2);
+  fuser.setRaySkip(mode >= 2);
   FusedCloud seed;
-  if (mode == 2) fuser.fuse(in.seed_depth, seed);
+  if (mode >= 2) fuser.fuse(in.seed_depth, seed);
+  if (mode == 3) mask.keepBox(*boundingBox(in.sim->frame().capsules));
 }
 
 // The 6 ms budget stage. Arguments: leaf (mm), mask (above).
@@ -284,12 +287,12 @@ void BM_PerceptionFrame(benchmark::State& st) {
       ->Unit(benchmark::kMillisecond) \
       ->UseRealTime()                 \
       ->MeasureProcessCPUTime()       \
-      ->Repetitions(5)                \
+      ->Repetitions(15)               \
       ->ReportAggregatesOnly(true)
 SEPMON_PERCEPTION_BENCH(BM_DepthToCloudCrop);
 SEPMON_PERCEPTION_BENCH(BM_FusedFilteredCloud)
     ->ArgNames({"leaf", "mask"})
-    ->ArgsProduct({{20, 30, 50}, {0, 1, 2}});
+    ->ArgsProduct({{20, 30, 50}, {0, 1, 2, 3}});
 SEPMON_PERCEPTION_BENCH(BM_RaySkipBuild);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridSepmon)->Arg(20)->Arg(30)->Arg(50);
 SEPMON_PERCEPTION_BENCH(BM_VoxelGridPcl)->Arg(20)->Arg(30)->Arg(50);
@@ -301,7 +304,7 @@ SEPMON_PERCEPTION_BENCH(BM_Clustering)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_ClusteringPcl)->Arg(0)->Arg(1);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistance);
 SEPMON_PERCEPTION_BENCH(BM_CloudDistanceOcclusion);
-SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame)->ArgName("mask")->Arg(0)->Arg(1)->Arg(2);
+SEPMON_PERCEPTION_BENCH(BM_PerceptionFrame)->ArgName("mask")->DenseRange(0, 3);
 
 }  // namespace
 }  // namespace sepmon::perception

@@ -26,7 +26,7 @@ void removeInvalid(const PointCloud& in, PointCloud& out);
 struct CellMask {
   double leaf = 0.0;  // m; 0 = an empty mask
   std::array<int, 3> lo{0, 0, 0}, dims{0, 0, 0};
-  std::vector<std::uint64_t> bits;                        // x fastest, then y, then z
+  std::vector<std::uint64_t> bits;  // a word per brick of 4 x 4 x 4 cells (see index)
   std::array<int, 3> keep_lo{1, 1, 1}, keep_hi{0, 0, 0};  // inclusive; lo > hi = none
 
   /// Keep every cell that can hold a point of `box` (world frame).
@@ -49,16 +49,26 @@ struct CellMask {
   }
   /// The keep box's cells as a world box (m), widened by `pad`; nullopt when nothing is kept.
   std::optional<Aabb> keptWorldBox(double pad) const;
+  /// Bit index of a cell inside the box: word (its brick; bricks x fastest, then y, then z)
+  /// times 64 plus the cell's place in the brick. Neighbouring cells share a word or a cache
+  /// line, so the lookups of a surface's points stay in few lines.
   std::size_t index(const std::array<int, 3>& cell) const {
-    return (static_cast<std::size_t>(cell[2] - lo[2]) * static_cast<std::size_t>(dims[1]) +
-            static_cast<std::size_t>(cell[1] - lo[1])) *
-               static_cast<std::size_t>(dims[0]) +
-           static_cast<std::size_t>(cell[0] - lo[0]);
+    const auto rel = [&](int a) { return static_cast<std::size_t>(cell[a] - lo[a]); };
+    const std::size_t word =
+        ((rel(2) >> 2) * bricks(1) + (rel(1) >> 2)) * bricks(0) + (rel(0) >> 2);
+    return (word << 6) | ((rel(2) & 3) << 4) | ((rel(1) & 3) << 2) | (rel(0) & 3);
+  }
+  /// Words of `bits` for the box `dims`.
+  std::size_t words() const { return bricks(0) * bricks(1) * bricks(2); }
+  void set(const std::array<int, 3>& cell) {
+    const std::size_t c = index(cell);
+    bits[c >> 6] |= std::uint64_t{1} << (c & 63);
   }
   /// Masked cells (before the keep box).
   std::size_t count() const;
 
  private:
+  std::size_t bricks(int a) const { return (static_cast<std::size_t>(dims[a]) + 3) >> 2; }
   bool bit(const std::array<int, 3>& cell) const {
     const std::size_t c = index(cell);
     return (bits[c >> 6] >> (c & 63)) & 1u;

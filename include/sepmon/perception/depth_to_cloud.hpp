@@ -23,12 +23,19 @@ struct CellMask;
 /// (CloudFuser's ray skip): per pixel a raw depth interval [lo, hi] (lo > hi: none), and a
 /// rectangle in ray space (x/z, y/z), the rays that can reach the mask's keep box: there a
 /// pixel in its interval is projected and skipped when `grid` puts its point in a cell `mask`
-/// drops (outside the keep box). A skipped pixel leaves one VoxelGrid::kMaskedMarker point in
+/// drops (outside the keep box), unless its raw depth lies outside the box's depth slab.
+/// A skipped pixel leaves one VoxelGrid::kMaskedMarker point in
 /// the output in place of its run of masked points.
 struct RaySkip {
   std::vector<std::uint16_t> lo, hi;  // row-major, width * height; empty = no skipping
-  bool all_rays = false;              // skip wherever the interval allows (nothing kept)
+  // Per pixel the raw depths whose points may lie in the crop box (DepthProjector::cropRange):
+  // a pixel outside is left out by the crop, unprojected. Same layout.
+  std::vector<std::uint16_t> crop_lo, crop_hi;
+  bool all_rays = false;  // skip wherever the interval allows (nothing kept)
   float keep_x_min = 0.0f, keep_x_max = 0.0f, keep_y_min = 0.0f, keep_y_max = 0.0f;
+  // Raw depths at which a point can reach the keep box (its camera-z slab, rounded outwards):
+  // a pixel in its interval with a raw depth outside is skipped wherever its ray points.
+  std::uint16_t keep_raw_min = 0, keep_raw_max = 65535;
   const VoxelGrid* grid = nullptr;  // the grid and mask the intervals were checked against
   const CellMask* mask = nullptr;
 };
@@ -80,6 +87,11 @@ class DepthProjector {
   AppendCounts appendWorld(const cv::Mat& depth, std::uint8_t camera_index, const Aabb* crop_world,
                            const RaySkip* skip, PointCloud& out) const;
 
+  /// Raw depths [lo, hi] outside which the point of `pixel` is surely outside `crop`: the
+  /// ray's slab through the box widened by 1 mm (the float point is within ~1e-5 m of the
+  /// exact one), rounded outwards. lo > hi: no depth is inside; [0, 65535] for a NaN ray.
+  void cropRange(std::size_t pixel, const FloatCrop& crop, std::uint16_t& lo,
+                 std::uint16_t& hi) const;
   /// Valid raw depth range.
   std::uint16_t minRaw() const { return min_raw_; }
   std::uint16_t maxRaw() const { return max_raw_; }
@@ -95,8 +107,17 @@ class DepthProjector {
   }
 
  private:
+  // appendWorld's tiles: kTile pixels of a row, with the bounding box of their finite rays
+  // (min > max: none), to skip a tile whose rays all miss the keep box without projecting it.
+  static constexpr int kTile = 16;
+  struct TileRays {
+    float x_min, x_max, y_min, y_max;
+  };
+  int tilesPerRow() const { return (camera_.intrinsics.width + kTile - 1) / kTile; }
+
   Camera camera_;
   std::vector<Eigen::Vector2f> rays_;  // row-major, width * height
+  std::vector<TileRays> tile_rays_;    // row-major, tilesPerRow() * height
   std::uint16_t min_raw_ = 1;          // valid raw depth range [min_raw_, max_raw_]
   std::uint16_t max_raw_ = 65535;
   float scale_ = 0.0f;  // depth_scale in float

@@ -171,8 +171,8 @@ CellMask maskOf(std::initializer_list<std::array<int, 3>> cells) {
   m.leaf = 0.02;
   m.lo = {0, 0, 0};
   m.dims = {8, 8, 8};
-  m.bits.assign((8 * 8 * 8 + 63) / 64, 0);
-  for (const auto& c : cells) m.bits[m.index(c) >> 6] |= std::uint64_t{1} << (m.index(c) & 63);
+  m.bits.assign(m.words(), 0);
+  for (const auto& c : cells) m.set(c);
   return m;
 }
 

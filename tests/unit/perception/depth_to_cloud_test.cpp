@@ -150,11 +150,17 @@ TEST(DepthProjectorTest, PixelsWhereTheLensModelFoldsAreInvalid) {
   }
 }
 
-TEST(DepthProjectorTest, WorldPointsAreTheCameraPointsMovedByTheCameraPose) {
+// testCamera() tilted about an oblique axis and moved off the origin.
+Camera tiltedCamera() {
   Camera cam = testCamera();
   cam.T_world_camera = Isometry3::Identity();
   cam.T_world_camera.rotate(Eigen::AngleAxisd(0.7, Vec3(0.3, -1.0, 0.2).normalized()));
   cam.T_world_camera.pretranslate(Vec3(1.5, -0.4, 2.2));
+  return cam;
+}
+
+TEST(DepthProjectorTest, WorldPointsAreTheCameraPointsMovedByTheCameraPose) {
+  const Camera cam = tiltedCamera();
   const DepthProjector projector(cam);
   const cv::Mat depth = randomDepth(cam.intrinsics.width, cam.intrinsics.height, 3);
   PointCloud camera_frame, world;
@@ -176,6 +182,49 @@ TEST(DepthProjectorTest, WorldPointsAreTheCameraPointsMovedByTheCameraPose) {
   EXPECT_EQ(cropped.size(), inside);
   EXPECT_GT(inside, 1000u);
   EXPECT_LT(inside, world.size());
+}
+
+// The ray skip leaves out unprojected the depths outside a pixel's crop range, so the range
+// must hold every raw depth whose float point the crop keeps. Checked at every raw depth for a
+// pixel sample of a tilted camera, with the box's faces crossed by the rays; and the range is
+// no wider than the exact slab plus its 1 mm margin and one raw unit each side.
+TEST(DepthProjectorTest, TheCropRangeHoldsEveryDepthTheCropKeeps) {
+  const Camera cam = tiltedCamera();
+  const DepthProjector projector(cam);
+  // A 1.2 m box 3 m down the optical axis: most rays miss it, and those through it cross faces
+  // at every slant.
+  const Vec3 centre = cam.T_world_camera * Vec3(0.2, -0.1, 3.0);
+  const Aabb box{centre - Vec3::Constant(0.6), centre + Vec3::Constant(0.6)};
+  const FloatCrop crop(&box);
+  const int width = cam.intrinsics.width;
+  std::size_t kept = 0, empty = 0;
+  for (int v = 0; v < cam.intrinsics.height; v += 7) {
+    for (int u = 0; u < width; u += 5) {
+      const std::size_t pixel = static_cast<std::size_t>(v) * width + u;
+      std::uint16_t lo = 0, hi = 0;
+      projector.cropRange(pixel, crop, lo, hi);
+      empty += lo > hi ? 1 : 0;
+      int first = -1;
+      for (int raw = 1; raw <= 7000; ++raw) {
+        if (!crop.contains(projector.worldPoint(pixel, static_cast<std::uint16_t>(raw)))) continue;
+        ASSERT_TRUE(raw >= lo && raw <= hi) << "pixel " << pixel << " raw " << raw;
+        if (first < 0) first = raw;
+        ++kept;
+      }
+      // Tight: the range's ends lie within the 1 mm margin plus the outward rounding (two raw
+      // units, 2 mm along z, up to 3 mm along a corner ray) of the box.
+      const auto gap = [&](std::uint16_t raw) {
+        const Vec3 p = projector.worldPoint(pixel, raw).cast<double>();
+        return (box.min - p).cwiseMax(p - box.max).cwiseMax(0.0).norm();
+      };
+      if (first >= 0) {
+        EXPECT_LT(gap(lo), 4e-3) << pixel;
+        EXPECT_LT(gap(hi), 4e-3) << pixel;
+      }
+    }
+  }
+  EXPECT_GT(kept, 100000u);  // the box is crossed by many rays...
+  EXPECT_GT(empty, 5000u);   // ...and missed by most
 }
 
 TEST(DepthProjectorTest, RejectsImagesOfTheWrongTypeOrSize) {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 
 #include "sepmon/geometry/body_model.hpp"
 #include "sepmon/perception/background_model.hpp"
@@ -275,15 +276,23 @@ TEST_F(SimulatedPerceptionTest, TheBackgroundMaskLeavesTheForegroundUnchanged) {
   CloudFuser plain(cams, FilterConfig{std::nullopt, 0.02});
   CloudFuser masked(cams, FilterConfig{std::nullopt, 0.02});
   CloudFuser unskipped(cams, FilterConfig{std::nullopt, 0.02});
+  // With a crop box through the scene the skip also leaves out, unprojected, the depths
+  // outside each pixel's crop range: the same comparison.
+  const Aabb crop{Vec3(-1.0, -1.5, 0.1), Vec3(2.0, 1.5, 1.9)};
+  CloudFuser cropped(cams, FilterConfig{crop, 0.02});
+  CloudFuser cropped_unskipped(cams, FilterConfig{crop, 0.02});
   CellMask mask;
   background_->backgroundCells(0.02, mask);
   ASSERT_GT(mask.count(), 0u);
   masked.setMask(&mask);
   unskipped.setMask(&mask);
   unskipped.setRaySkip(false);
+  cropped.setMask(&mask);
+  cropped_unskipped.setMask(&mask);
+  cropped_unskipped.setRaySkip(false);
   RobotSelfFilter filter(sim.robot());
   geometry::RobotState state(sim.robot());
-  FusedCloud a, b, c;
+  FusedCloud a, b, c, d, e;
   PointCloud fg_a, fg_b;
   std::mt19937 rng(29);
   for (long frame : kFrames) {
@@ -307,11 +316,21 @@ TEST_F(SimulatedPerceptionTest, TheBackgroundMaskLeavesTheForegroundUnchanged) {
       EXPECT_GT(b.skipped_points, b.masked_points / 2) << frame;
       record(frame, with != nullptr ? "skipped_fraction_body" : "skipped_fraction",
              static_cast<double>(b.skipped_points) / static_cast<double>(b.masked_points));
-      ASSERT_EQ(b.cloud.size(), c.cloud.size()) << frame;
-      for (std::size_t i = 0; i < b.cloud.size(); ++i) {
-        ASSERT_EQ(b.cloud.xyz[i], c.cloud.xyz[i]) << frame << " point " << i;
-        ASSERT_EQ(b.cloud.camera[i], c.cloud.camera[i]) << frame << " point " << i;
+      cropped.fuse(sim.frame().depth, d);
+      cropped_unskipped.fuse(sim.frame().depth, e);
+      for (const auto& [skipping, plain_cloud] : {std::pair{&b, &c}, std::pair{&d, &e}}) {
+        EXPECT_EQ(skipping->valid_depth_pixels, plain_cloud->valid_depth_pixels) << frame;
+        EXPECT_EQ(skipping->cropped_points, plain_cloud->cropped_points) << frame;
+        EXPECT_EQ(skipping->masked_points, plain_cloud->masked_points) << frame;
+        ASSERT_EQ(skipping->cloud.size(), plain_cloud->cloud.size()) << frame;
+        for (std::size_t i = 0; i < skipping->cloud.size(); ++i) {
+          ASSERT_EQ(skipping->cloud.xyz[i], plain_cloud->cloud.xyz[i]) << frame << " point " << i;
+          ASSERT_EQ(skipping->cloud.camera[i], plain_cloud->cloud.camera[i])
+              << frame << " point " << i;
+        }
       }
+      EXPECT_LT(d.cropped_points, b.cropped_points) << frame;  // the crop box cuts the scene
+      EXPECT_GT(d.skipped_points, 0u) << frame;
       // Most of the cell's points never reach the grid (the floor, the walls, the table).
       EXPECT_GT(b.masked_points, b.cropped_points / 2) << frame;
       EXPECT_LT(b.cloud.size(), a.cloud.size()) << frame;
