@@ -318,7 +318,8 @@ AppendCounts DepthProjector::appendWorld(const cv::Mat& depth, std::uint8_t came
     ++n;
     marked = false;
   };
-  // A tile's rays all miss the keep rectangle (an all-NaN tile never does: it has no box).
+  // A tile's rays all miss the keep rectangle (an all-NaN tile has an empty box and misses it:
+  // its pixels have no interval, so none is skipped).
   const auto missesKeep = [&](const TileRays& r) {
     return r.x_max < skip->keep_x_min || r.x_min > skip->keep_x_max || r.y_max < skip->keep_y_min ||
            r.y_min > skip->keep_y_max;
