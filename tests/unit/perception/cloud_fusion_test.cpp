@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
+#include <string>
 
 #include <tbb/task_arena.h>
 #include <opencv2/core.hpp>
@@ -203,6 +205,59 @@ TEST(CloudFuserTest, TheFusedCloudDoesNotDependOnTheThreadCount) {
     for (std::size_t i = 0; i < serial.cloud.size(); ++i) {
       ASSERT_EQ(serial.cloud.xyz[i], parallel.cloud.xyz[i]) << "voxel " << voxel << " point " << i;
       ASSERT_EQ(serial.cloud.camera[i], parallel.cloud.camera[i]) << i;
+    }
+  }
+}
+
+// The ray skip is exact: with a mask, the fused cloud is the same with and without it, point
+// for point, whatever the keep box and the crop box. Here with an image 856 pixels wide, so
+// every row ends in a partial 16-pixel tile (its pixels go the tile test's scalar path), a
+// mask of the floor's cells, its intervals seeded by one noisy frame and tested on another.
+TEST(CloudFuserTest, TheRaySkipLeavesTheCloudUnchangedAlsoInPartialTiles) {
+  std::vector<Camera> cams = twoCameras();
+  for (Camera& c : cams) c.intrinsics.width = 856, c.intrinsics.cx = 428.0;
+  constexpr double kLeaf = 0.02;
+  CellMask mask;  // the floor: cells z = -1 and 0 (depth noise spreads its points around z = 0)
+  mask.leaf = kLeaf;
+  mask.lo = {-150, -150, -1};
+  mask.dims = {300, 300, 2};
+  mask.bits.assign(mask.words(), 0);
+  for (int x = -150; x < 150; ++x)
+    for (int y = -150; y < 150; ++y)
+      for (int z = -1; z <= 0; ++z) mask.set({x, y, z});
+  std::mt19937 rng(17);
+  const std::vector<cv::Mat> seed = {render(cams[0], &rng), render(cams[1], &rng)};
+  const std::vector<cv::Mat> depth = {render(cams[0], &rng), render(cams[1], &rng)};
+  const Aabb around_sphere{kSphereCentre - Vec3::Constant(0.5),
+                           kSphereCentre + Vec3::Constant(0.5)};
+  for (const std::optional<Aabb>& crop :
+       {std::optional<Aabb>{},
+        std::optional<Aabb>{Aabb{Vec3(-1.2, -1.0, -0.2), Vec3(1.0, 1.2, 1.0)}}}) {
+    for (const bool keep : {false, true}) {
+      if (keep)
+        mask.keepBox(around_sphere);
+      else
+        mask.keepNone();
+      CloudFuser skipping(cams, FilterConfig{crop, kLeaf}), plain(cams, FilterConfig{crop, kLeaf});
+      skipping.setMask(&mask);
+      plain.setMask(&mask);
+      plain.setRaySkip(false);
+      FusedCloud a, b;
+      skipping.fuse(seed, a);  // builds the intervals
+      skipping.fuse(depth, a);
+      plain.fuse(depth, b);
+      const std::string what = std::string(crop ? "crop" : "no crop") + (keep ? ", keep" : "");
+      EXPECT_GT(a.skipped_points, a.masked_points / 2) << what;
+      EXPECT_EQ(b.skipped_points, 0u) << what;
+      EXPECT_EQ(a.valid_depth_pixels, b.valid_depth_pixels) << what;
+      EXPECT_EQ(a.cropped_points, b.cropped_points) << what;
+      EXPECT_EQ(a.masked_points, b.masked_points) << what;
+      ASSERT_GT(a.cloud.size(), 1000u) << what;
+      ASSERT_EQ(a.cloud.size(), b.cloud.size()) << what;
+      for (std::size_t i = 0; i < a.cloud.size(); ++i) {
+        ASSERT_EQ(a.cloud.xyz[i], b.cloud.xyz[i]) << what << ", point " << i;
+        ASSERT_EQ(a.cloud.camera[i], b.cloud.camera[i]) << what << ", point " << i;
+      }
     }
   }
 }
