@@ -164,12 +164,12 @@ void CloudFuser::keepRays(std::size_t i) {
   skip.grid = filter_.voxelGrid();
   skip.mask = filter_.voxelGrid()->mask();
   skip.all_rays = !keep;
+  skip.keep_raw_min = 0;  // every depth until the box's slab is known
+  skip.keep_raw_max = 65535;
   if (!keep) return;
   const Isometry3 T_camera_world = cameras_[i].T_world_camera.inverse();
   double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
   double z_min = INFINITY, z_max = -INFINITY;
-  skip.keep_raw_min = 0;
-  skip.keep_raw_max = 65535;
   for (int c = 0; c < 8; ++c) {
     const Vec3 corner((c & 1) ? keep->max.x() : keep->min.x(),
                       (c & 2) ? keep->max.y() : keep->min.y(),

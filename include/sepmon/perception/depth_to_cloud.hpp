@@ -21,11 +21,11 @@ struct CellMask;
 
 /// Pixels whose points are known, before projecting them, to fall in masked voxel cells
 /// (CloudFuser's ray skip): per pixel a raw depth interval [lo, hi] (lo > hi: none), and a
-/// rectangle in ray space (x/z, y/z), the rays that can reach the mask's keep box: there a
-/// pixel in its interval is projected and skipped when `grid` puts its point in a cell `mask`
-/// drops (outside the keep box), unless its raw depth lies outside the box's depth slab.
-/// A skipped pixel leaves one VoxelGrid::kMaskedMarker point in
-/// the output in place of its run of masked points.
+/// rectangle in ray space (x/z, y/z) and a range of raw depths (the box's camera-z slab),
+/// where a point can reach the mask's keep box. A pixel in its interval is skipped unprojected,
+/// but where its ray and depth are in both: there it is projected, and skipped when `grid`
+/// puts its point in a cell `mask` drops (outside the keep box). A skipped pixel leaves one
+/// VoxelGrid::kMaskedMarker point in the output in place of its run of masked points.
 struct RaySkip {
   std::vector<std::uint16_t> lo, hi;  // row-major, width * height; empty = no skipping
   // Per pixel the raw depths whose points may lie in the crop box (DepthProjector::cropRange):
